@@ -29,9 +29,11 @@ include: "workflow/rules/check.smk"
 if REPORT and not HAVE_LATEXMK:
 
     onstart:
-        print("sdconsensus: latexmk not found, so results/paper/replication.pdf is skipped; "
-              "install TeX (Debian: apt-get install --no-install-recommends latexmk "
-              "texlive-latex-recommended) and rerun to build it")
+        print(
+            "sdconsensus: latexmk not found, so results/paper/replication.pdf is skipped; "
+            "install TeX (Debian: apt-get install --no-install-recommends latexmk "
+            "texlive-latex-recommended) and rerun to build it"
+        )
 
 
 localrules:

@@ -24,7 +24,7 @@ certify:
   tol: 1.0e-4        # bisection tolerance on alpha (1/s)
   margin: 1.0e-7     # minimum LMI margin that counts as strictly feasible
   backend: clarabel  # clarabel (native, compiled once) or cvxpy (DPP through cvxpy)
-  lifted_cells: 24   # cells of width tau_bar/24 in the lifted certificate
+  lifted_cells: 32   # grid h = tau_bar k/32 of the lifted search for P (verified on every h)
 
 bounds:
   n_grid: 400            # constant sampling intervals h in (0, tau_bar] tried
@@ -41,24 +41,27 @@ sweeps:
     tau_bar: [0.5, 1.0, 1.5]
     variants: [full]
     methods: [derived]
-  gains:        # heat map over (kp, kd)
-    kp: [0.5, 1.0, 2.0]
-    kd: [1.0, 1.5, 2.0, 3.0]
-    methods: [derived]
+  gains:        # heat map over (kp, kd), 12 x 12, log-spaced around the paper's (1, 2)
+    kp: {start: 0.25, stop: 4.0, num: 12, spacing: log}
+    kd: {start: 0.5, stop: 8.0, num: 12, spacing: log}
+    variants: [full]
+    methods: [derived, lifted]
+    tol: 1.0e-3
   size:         # certified rate against network size, per family
     graphs: [ring:5, ring:9, erdos_renyi:20:0.3:1, erdos_renyi:320:0.03:1]
     variants: [full]
     methods: [derived]
 
 # Certified alpha against lambda in [-1, 0.95] (at tau_bar) and against tau_bar (for graph).
+# A list of values may also be written as a range {start, stop, num, spacing: linear|log}.
 curves:
   graph: paper
   kp: 1.0
   kd: 2.0
   tau_bar: 1.0
-  lambda_points: 14
-  tau_bars: [0.25, 0.5, 0.75, 1.0, 1.25, 1.5]
-  tol: 1.0e-3        # bisection tolerance of the curves (figure resolution)
+  lambda_points: 81
+  tau_bars: {start: 0.05, stop: 2.05, num: 41}
+  tol: 1.0e-3        # search tolerance of the curves (figure resolution)
 
 # The paper does not state its initial conditions, sampling law or horizon; these are ours.
 simulation:

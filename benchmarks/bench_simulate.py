@@ -16,8 +16,8 @@ import tracemalloc
 
 import numpy as np
 
-from sdconsensus.graphs import sparse_from_spec, spectrum
-from sdconsensus.simulate import initial_conditions, sampling_intervals, simulate
+from sdconsensus.graphs import sparse_from_spec
+from sdconsensus.simulate import initial_conditions, simulate
 
 
 def main():
@@ -41,11 +41,12 @@ def main():
     tracemalloc.stop()
     spread0 = np.ptp(sim.x[0])
     spread1 = np.ptp(sim.x[-1])
+    adj_bytes = adj.data.nbytes + adj.indices.nbytes + adj.indptr.nbytes
     print(f"graph {spec}: {adj.nnz // 2} edges, built in {t_graph:.2f} s")
     print(f"{args.agents} agents x {args.intervals} intervals in {elapsed:.2f} s: "
           f"{args.agents * args.intervals / elapsed:.3g} agent-intervals/s, "
           f"peak extra memory {peak / 2**20:.1f} MiB "
-          f"(adjacency {(adj.data.nbytes + adj.indices.nbytes + adj.indptr.nbytes) / 2**20:.1f} MiB)")
+          f"(adjacency {adj_bytes / 2**20:.1f} MiB)")
     print(f"position spread {spread0:.3g} -> {spread1:.3g} after {h.sum():.0f} s")
 
 

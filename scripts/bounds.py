@@ -1,7 +1,12 @@
-"""Snakemake job: exact upper bounds (constant and periodic sampling) of every mode."""
-from sdconsensus import jobs
+"""Snakemake job `bounds`: exact upper bounds of every mode of a graph."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-p = snakemake.params
-jobs.bounds_job(snakemake.input[0], snakemake.output[0], p.kp, p.kd, p.tau_bar,
-                snakemake.wildcards.variant, p.n_grid, p.sequence_length, p.sequence_grid)
+from sdconsensus.pipeline import bounds, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(bounds.bounds, smk)

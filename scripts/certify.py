@@ -1,8 +1,12 @@
-"""Snakemake job: maximal certified decay rate of every mode of one graph."""
-from sdconsensus import jobs
+"""Snakemake job `certify`: the maximal certified decay rate of every mode of a graph."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-p = snakemake.params
-jobs.certify_job(snakemake.input[0], snakemake.output[0], p.kp, p.kd, p.tau_bar,
-                 snakemake.wildcards.variant, snakemake.wildcards.method, p.tol, p.margin,
-                 p.backend, p.cells)
+from sdconsensus.pipeline import certify, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(certify.certify, smk)

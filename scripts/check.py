@@ -1,8 +1,12 @@
-"""Snakemake job: compare the reproduced tables with the expectations in tests/expected/."""
-from sdconsensus import jobs, tables
+"""Snakemake job `check`: the reproduced bounds against the stored expectations."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-i = snakemake.input
-jobs.check_job([(i.certificates, i.expected_certificates, tables.KEY),
-                (i.modes, i.expected_modes, tables.KEY + ["lambda"])],
-               snakemake.params.atol, snakemake.output[0])
+from sdconsensus.pipeline import check, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(check.check, smk)

@@ -1,6 +1,12 @@
-"""Snakemake job: the claims audit (one row per checkable claim, verdict computed)."""
-from sdconsensus import jobs
+"""Snakemake job `claims`: the claims audit."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-i = snakemake.input
-jobs.claims_job(i.certificates, i.modes, i.decay, "results/tables/claims")
+from sdconsensus.pipeline import evidence, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(evidence.claims, smk)

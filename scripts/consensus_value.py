@@ -1,7 +1,12 @@
-"""Snakemake job: predicted against simulated consensus value, and the |beta(h)| figure."""
-from sdconsensus import jobs
+"""Snakemake job `consensus_value`: predicted against simulated consensus value."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-p = snakemake.params
-jobs.consensus_job(snakemake.input.full, snakemake.input.position, p.kp, p.kd,
-                   "results/tables/consensus", list(snakemake.output.figure), p.tau_bar, p.style)
+from sdconsensus.pipeline import evidence, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(evidence.consensus_value, smk)

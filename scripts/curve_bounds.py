@@ -1,8 +1,12 @@
-"""Snakemake job: exact upper bounds along the alpha-versus-lambda and -tau_bar curves."""
-from sdconsensus import jobs
+"""Snakemake job `curve_bounds`: exact bounds along both curves."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-p = snakemake.params
-jobs.curve_bounds_job(snakemake.input[0], snakemake.output.lam, snakemake.output.tau, p.kp,
-                      p.kd, p.tau_bar, p.tau_bars, snakemake.wildcards.variant, p.points,
-                      p.n_grid, p.sequence_length, p.sequence_grid)
+from sdconsensus.pipeline import curves, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(curves.curve_bounds, smk)

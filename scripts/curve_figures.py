@@ -1,7 +1,12 @@
-"""Snakemake job: figures of certified alpha against lambda and against tau_bar."""
-from sdconsensus import jobs
+"""Snakemake job `curve_figures`: the alpha-versus-lambda and alpha-versus-tau_bar figures."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-i, p = snakemake.input, snakemake.params
-jobs.curves_figures_job(i.lam, i.lam_bound, i.tau, i.tau_bound, snakemake.output.lam,
-                        snakemake.output.tau, p.title_lambda, p.title_tau, p.style)
+from sdconsensus.pipeline import curves, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(curves.curve_figures, smk)

@@ -1,7 +1,12 @@
-"""Snakemake job: certified alpha of a single mode along a grid of lambda."""
-from sdconsensus import jobs
+"""Snakemake job `curve_lambda`: certified alpha of one mode against lambda."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-p, w = snakemake.params, snakemake.wildcards
-jobs.curve_lambda_job(snakemake.output[0], p.kp, p.kd, p.tau_bar, w.variant, w.method,
-                      p.points, p.tol, p.margin, p.cells)
+from sdconsensus.pipeline import curves, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(curves.curve_lambda, smk)

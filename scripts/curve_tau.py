@@ -1,7 +1,12 @@
-"""Snakemake job: certified network alpha of one graph along a list of tau_bar."""
-from sdconsensus import jobs
+"""Snakemake job `curve_tau`: certified network alpha against tau_bar."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-p, w = snakemake.params, snakemake.wildcards
-jobs.curve_tau_job(snakemake.input[0], snakemake.output[0], p.kp, p.kd, p.tau_bars,
-                   w.variant, w.method, p.tol, p.margin, p.cells)
+from sdconsensus.pipeline import curves, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(curves.curve_tau, smk)

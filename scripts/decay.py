@@ -1,7 +1,12 @@
-"""Snakemake job: Monte Carlo decay rates of one graph and variant under three sampling laws."""
-from sdconsensus import jobs
+"""Snakemake job `decay`: Monte Carlo decay rates of one graph and variant."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-p = snakemake.params
-jobs.decay_job(snakemake.input[0], snakemake.output[0], p.kp, p.kd, p.tau_bar,
-               snakemake.wildcards.variant, p.runs, p.seed, p.horizon, p.low, p.high)
+from sdconsensus.pipeline import evidence, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(evidence.decay, smk)

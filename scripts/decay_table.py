@@ -1,6 +1,12 @@
-"""Snakemake job: the decay table and its figure (empirical rates against certificates)."""
-from sdconsensus import jobs
+"""Snakemake job `decay_table`: the decay table and figure."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-jobs.decay_table_job(snakemake.input.decay, snakemake.input.certificates,
-                     "results/tables/decay", list(snakemake.output.figure), snakemake.params.style)
+from sdconsensus.pipeline import evidence, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(evidence.decay_table, smk)

@@ -1,5 +1,12 @@
-"""Snakemake job: one graph's adjacency, degrees, W and spectrum."""
-from sdconsensus import jobs
+"""Snakemake job `graph`: a graph's adjacency, degrees, W, spectrum and pi."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-jobs.graph_job(snakemake.params.spec, snakemake.output[0])
+from sdconsensus.pipeline import graphs, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(graphs.graph, smk)

@@ -1,6 +1,12 @@
-"""Snakemake job: a drawing of one graph."""
-from sdconsensus import jobs
+"""Snakemake job `graph_figure`: a drawing of a graph."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-jobs.graph_figure_job(snakemake.input[0], [snakemake.output.pdf, snakemake.output.png],
-                      snakemake.params.style)
+from sdconsensus.pipeline import graphs, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(graphs.graph_figure, smk)

@@ -1,5 +1,12 @@
-"""Snakemake job: the replication report (macros and tables from the pipeline, then latexmk)."""
-from sdconsensus import jobs
+"""Snakemake job `paper`: the replication report."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-jobs.paper_job(snakemake.input.tex, snakemake.input.graph, "results/tables", "results/paper")
+from sdconsensus.pipeline import paper, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(paper.paper, smk)

@@ -1,8 +1,12 @@
-"""Snakemake job: seeded exact simulation of one graph under one protocol variant."""
-from sdconsensus import jobs
+"""Snakemake job `simulate`: the exact sampled-data simulation of a graph."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-s = snakemake.params.sim
-jobs.simulate_job(snakemake.input[0], snakemake.output[0], s["kp"], s["kd"], s["tau_bar"],
-                  snakemake.wildcards.variant, s["horizon"], s["dense"], s["sampling"],
-                  s["initial"], snakemake.params.seed)
+from sdconsensus.pipeline import run, simulate
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(simulate.simulate, smk)

@@ -1,7 +1,12 @@
-"""Snakemake job: figures 1-3 (states, held samples, position-only states) of one graph."""
-from sdconsensus import jobs
+"""Snakemake job `state_figures`: the paper's three two-panel figures."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-o = snakemake.output
-jobs.figures_job(snakemake.input.full, snakemake.input.position, snakemake.params.spec,
-                 o.fig1, o.fig2, o.fig3, snakemake.params.style)
+from sdconsensus.pipeline import figures, run
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(figures.state_figures, smk)

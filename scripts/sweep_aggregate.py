@@ -1,5 +1,12 @@
-"""Snakemake job: one table per sweep from its chunks, and a one-line summary."""
-from sdconsensus import jobs
+"""Snakemake job `sweep_aggregate`: a sweep's table from its chunks."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-jobs.sweep_aggregate_job(snakemake.wildcards.sweep, snakemake.input, snakemake.output[0])
+from sdconsensus.pipeline import run, sweeps
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(sweeps.sweep_aggregate, smk)

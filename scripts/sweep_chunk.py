@@ -1,7 +1,12 @@
-"""Snakemake job: certify one chunk of a sweep (every k_d of one graph/variant/method/tau_bar/kp)."""
-from sdconsensus import jobs
+"""Snakemake job `sweep_chunk`: one chunk of a parameter sweep."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-p = snakemake.params
-jobs.sweep_chunk_job(p.chunk, snakemake.output[0], p.tol, p.margin, p.cells, p.n_grid,
-                     p.soundness_tol)
+from sdconsensus.pipeline import run, sweeps
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(sweeps.sweep_chunk, smk)

@@ -1,7 +1,12 @@
-"""Snakemake job: one figure (tau, gains or size) of a sweep."""
-from sdconsensus import jobs
+"""Snakemake job `sweep_figure`: one figure of a sweep."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-w = snakemake.wildcards
-jobs.sweep_figures_job(w.sweep, snakemake.input[0], [w.kind], {w.kind: list(snakemake.output)},
-                       snakemake.params.style)
+from sdconsensus.pipeline import run, sweeps
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(sweeps.sweep_figure, smk)

@@ -1,7 +1,12 @@
-"""Snakemake job: the per-mode and per-configuration tables (CSV, Markdown, LaTeX)."""
-from sdconsensus import jobs
+"""Snakemake job `tables`: per-mode and per-configuration tables."""
+from typing import TYPE_CHECKING
 
-jobs.setup_logging(snakemake.log[0])
-jobs.tables_job(snakemake.input.certificates, snakemake.input.bounds,
-                "results/tables/modes", "results/tables/certificates",
-                snakemake.params.soundness_tol)
+from sdconsensus.pipeline import run, tables
+
+if TYPE_CHECKING:
+    from snakemake.iocontainers import Snakemake
+
+#: the job's Snakemake object (Snakemake puts it into this script's globals; no
+#: ``from __future__`` import here, as Snakemake prepends its own lines)
+smk: "Snakemake" = globals()["snakemake"]
+run(tables.tables, smk)

@@ -87,15 +87,15 @@ def test_sequence_bound_sharpens_constant_sampling():
         assert s.upper_bound <= c.upper_bound
         assert all(0 < h <= 1.0 for h in s.sequence)
     s = sequence_bound(A, -0.5 * B, 1.0)
-    assert len(s.sequence) == 2 and s.upper_bound < constant_sampling_bound(A, -0.5 * B, 1.0).upper_bound - 1e-5
+    const = constant_sampling_bound(A, -0.5 * B, 1.0).upper_bound
+    assert len(s.sequence) == 2 and s.upper_bound < const - 1e-5
 
 
 def test_no_sound_certificate_beats_the_worst_sequence():
     """Adversarial check: simulate the worst sequence found and measure its decay."""
+    from sdconsensus import families
     from sdconsensus.bounds import sequence_bound
     from sdconsensus.graphs import from_spec, spectrum
-    from sdconsensus.lifted import LiftedCertifier
-    from sdconsensus.lmi import LMICertifier
     from sdconsensus.modes import interval_map
 
     lams = spectrum(from_spec("paper").adjacency).eigenvalues[1:]
@@ -112,9 +112,9 @@ def test_no_sound_certificate_beats_the_worst_sequence():
                     logs.append(np.log(n))
                     y /= n
             measured = -np.sum(logs[1500:]) / (len(logs[1500:]) * sum(seq))
-            derived = LMICertifier(A, B, 1.0, "derived").max_alpha(lam).alpha
-            lifted = LiftedCertifier(A, lam * B, 1.0).max_alpha().alpha
+            derived = families.make("derived", A, B, 1.0).max_alpha(lam).alpha
+            lifted = families.make("lifted", A, B, 1.0).max_alpha(lam).alpha
             assert derived <= measured + 1e-3 and lifted <= measured + 1e-3
             if lam == lams[0]:
-                printed = LMICertifier(A, B, 1.0, "printed").max_alpha(lam).alpha
+                printed = families.make("printed", A, B, 1.0).max_alpha(lam).alpha
                 assert printed > measured + 1e-2  # the printed reading is beaten

@@ -72,7 +72,7 @@ def test_readable_table(capsys):
     (["graph", "--graph", "ring:x"], "whole number"),
     (["graph", "--graph", "erdos_renyi:40:0.01:1"], "isolated"),
     (["graph"], "--graph"),
-    (["certify", "--lambda-range=-0.5,0.5", "--method", "lifted"], "LMI methods"),
+    (["certify", "--lambda-range=-0.5,0.5", "--method", "lifted"], "one mode at a time"),
     (["certify", "--lambda-range=0.5,-0.5"], "--lambda-range"),
 ])
 def test_bad_arguments_exit_2_with_one_line(args, needle):

@@ -18,7 +18,8 @@ BASE = yaml.safe_load((ROOT / "config.yaml").read_text())
 # (key path, generator of bad values for it)
 NOT_NUMBER = st.one_of(st.text(min_size=1, max_size=5), st.booleans(), st.none(),
                        st.lists(st.text(min_size=1, max_size=3), min_size=1, max_size=2))
-NON_POSITIVE = st.one_of(st.just(0), st.floats(max_value=0, allow_nan=False), st.integers(max_value=0))
+NON_POSITIVE = st.one_of(st.just(0), st.floats(max_value=0, allow_nan=False),
+                         st.integers(max_value=0))
 BAD = {
     ("kp",): st.one_of(st.just([]), st.lists(NON_POSITIVE, min_size=1, max_size=3), NOT_NUMBER,
                        st.lists(st.text(min_size=1, max_size=3), min_size=1, max_size=2)),
@@ -34,7 +35,8 @@ BAD = {
         unique=True)),
     ("seed",): st.one_of(st.integers(max_value=-1), NOT_NUMBER,
                          st.floats(allow_nan=False).filter(lambda x: not float(x).is_integer())),
-    ("certify", "tol"): st.one_of(st.floats(min_value=0.011, max_value=1e6), NON_POSITIVE, NOT_NUMBER),
+    ("certify", "tol"): st.one_of(st.floats(min_value=0.011, max_value=1e6), NON_POSITIVE,
+                                  NOT_NUMBER),
     ("certify", "margin"): st.one_of(st.floats(min_value=0.0011, max_value=10), NON_POSITIVE),
     ("certify", "backend"): st.sampled_from(["mosek", "", "CLARABEL"]),
     ("certify", "lifted_cells"): st.one_of(st.integers(max_value=1), st.integers(min_value=201)),
@@ -45,7 +47,8 @@ BAD = {
     ("simulation", "horizon"): st.one_of(NON_POSITIVE, NOT_NUMBER),
     ("simulation", "tau_bar"): NON_POSITIVE,
     ("simulation", "sampling", "high"): st.floats(min_value=1.001, max_value=100),
-    ("simulation", "sampling", "low"): st.one_of(NON_POSITIVE, st.floats(min_value=1.01, max_value=50)),
+    ("simulation", "sampling", "low"): st.one_of(NON_POSITIVE,
+                                                 st.floats(min_value=1.01, max_value=50)),
     ("simulation", "sampling", "law"): st.sampled_from(["poisson", "", "Uniform"]),
     ("simulation", "graphs"): st.just(["ring:7"]),
     ("simulation", "initial", "x"): st.one_of(st.just([1.0]), st.just([5.0, -5.0]), st.just("a")),

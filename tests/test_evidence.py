@@ -2,9 +2,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sdconsensus import evidence, graphs
-from sdconsensus.lifted import LiftedCertifier
-from sdconsensus.lmi import LMICertifier
+from sdconsensus import evidence, families, graphs
 from sdconsensus.modes import system_matrices
 from sdconsensus.simulate import initial_conditions, sampling_intervals, simulate
 
@@ -59,10 +57,10 @@ def test_no_sound_certificate_beats_monte_carlo():
                                                  low=0.1, high=1.0))
         assert set(rows["law"]) == set(evidence.LAWS) and len(rows) == 6
         A, B = system_matrices(1.0, 2.0, variant)
-        derived = LMICertifier(A, B, 1.0, "derived")
+        derived = families.make("derived", A, B, 1.0)
         alpha = min(derived.max_alpha(lam).alpha for lam in sp.eigenvalues[1:])
-        lifted = min(LiftedCertifier(A, lam * B, 1.0).max_alpha().alpha
-                     for lam in sp.eigenvalues[[1, -1]])
+        lifted_fam = families.make("lifted", A, B, 1.0)
+        lifted = min(lifted_fam.max_alpha(lam).alpha for lam in sp.eigenvalues[[1, -1]])
         floor = (rows["rate"] + 3 * rows["stderr"]).min()
         assert alpha <= floor and lifted <= floor
         worst = rows[rows["law"] == "worst"]

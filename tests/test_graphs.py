@@ -58,7 +58,8 @@ def test_bad_adjacency_rejected(adj, match):
 
 @pytest.mark.parametrize("spec,match", [("ring:2", "at least 3"), ("ring:x", "whole number"),
                                         ("hypercube:3", "unknown family"), ("grid:3", "RxC"),
-                                        ("nope", "unknown name"), ("file:/no/such.csv", "does not exist"),
+                                        ("nope", "unknown name"),
+                                        ("file:/no/such.csv", "does not exist"),
                                         ("", "non-empty")])
 def test_bad_specs_rejected(spec, match):
     with pytest.raises(graphs.GraphError, match=match):

@@ -2,8 +2,13 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from sdconsensus.modes import (beta_closed_form, consensus_mode_map, distinct_modes,
-                               interval_map, system_matrices)
+from sdconsensus.modes import (
+    beta_closed_form,
+    consensus_mode_map,
+    distinct_modes,
+    interval_map,
+    system_matrices,
+)
 
 
 def _ivp_map(A, Bd, h):
@@ -12,7 +17,8 @@ def _ivp_map(A, Bd, h):
     cols = []
     for j in range(m):
         y0 = np.eye(m)[j]
-        sol = solve_ivp(lambda t, y: A @ y + Bd @ y0, (0, h), y0, rtol=1e-11, atol=1e-13)
+        sol = solve_ivp(lambda t, y, y0=y0: A @ y + Bd @ y0, (0, h), y0, rtol=1e-11,
+                        atol=1e-13)
         cols.append(sol.y[:, -1])
     return np.stack(cols, axis=1)
 

@@ -2,10 +2,15 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from sdconsensus import graphs, jobs
+from sdconsensus import graphs
 from sdconsensus.modes import interval_map, system_matrices
-from sdconsensus.simulate import (disagreement, initial_conditions, sampling_intervals,
-                                  simulate)
+from sdconsensus.simulate import (
+    disagreement,
+    initial_conditions,
+    sampling_intervals,
+    simulate,
+    simulation_rng,
+)
 
 
 def _network_ivp(adj, kp, kd, variant, x0, v0, intervals):
@@ -17,7 +22,7 @@ def _network_ivp(adj, kp, kd, variant, x0, v0, intervals):
         xk, vk = y[:n].copy(), y[n:].copy()
         u = kp * W @ xk + (kd * W @ vk if variant == "full" else 0)
 
-        def f(t, z):
+        def f(t, z, u=u):
             return np.concatenate([z[n:], u - kp * z[:n] - kd * z[n:]])
 
         y = solve_ivp(f, (0, h), y, rtol=1e-11, atol=1e-12).y[:, -1]
@@ -83,10 +88,10 @@ def test_sampling_intervals_are_admissible(rng):
 
 
 def test_simulation_seeded_and_shared_by_variants():
-    a, b = jobs.simulation_rng(7, "paper"), jobs.simulation_rng(7, "paper")
+    a, b = simulation_rng(7, "paper"), simulation_rng(7, "paper")
     assert np.array_equal(a.uniform(size=5), b.uniform(size=5))
-    c = jobs.simulation_rng(8, "paper")
-    assert not np.array_equal(jobs.simulation_rng(7, "paper").uniform(size=5), c.uniform(size=5))
+    c = simulation_rng(8, "paper")
+    assert not np.array_equal(simulation_rng(7, "paper").uniform(size=5), c.uniform(size=5))
 
 
 def test_sparse_adjacency_gives_same_result(rng):

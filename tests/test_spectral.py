@@ -2,10 +2,9 @@ import numpy as np
 import pytest
 from scipy import sparse
 
-from sdconsensus import spectral
+from sdconsensus import families, spectral
 from sdconsensus.bounds import constant_sampling_bound
-from sdconsensus.graphs import spectrum, from_spec
-from sdconsensus.lmi import LMICertifier
+from sdconsensus.graphs import from_spec, spectrum
 from sdconsensus.modes import system_matrices
 
 
@@ -25,7 +24,7 @@ def test_interval_certificate_is_weaker_than_each_mode(variant):
     a, b = -0.9, 0.62
     res = spectral.max_alpha_interval(A, B, 1.0, a, b)
     assert res.alpha is not None and res.pieces[0][0] == a and res.pieces[-1][1] == b
-    cert = LMICertifier(A, B, 1.0, "derived")
+    cert = families.make("derived", A, B, 1.0)
     for lam in np.linspace(a, b, 9):
         # every λ of the interval: its own certificate is at least as good, and the
         # interval rate never exceeds its exact bound
@@ -38,7 +37,7 @@ def test_max_lambda2():
     A, B = system_matrices(1.0, 2.0, "full")
     b = spectral.max_lambda2(A, B, 1.0, 0.1, lower=-0.5)
     assert 0.6 < b < 0.7
-    cert = LMICertifier(A, B, 1.0, "derived")
+    cert = families.make("derived", A, B, 1.0)
     assert spectral.certify_interval(cert, -0.5, b, 0.1)[0] is not None
     assert spectral.certify_interval(cert, -0.5, b + 0.01, 0.1)[0] is None
     assert spectral.max_lambda2(A, B, 1.0, 0.49) is None
@@ -77,7 +76,7 @@ def test_5000_node_graph_certified_from_its_spectrum_enclosure():
     # and no eigenvalue's exact bound is below it
     ev = spectrum(adj.toarray()).eigenvalues[1:]
     assert lo <= ev.min() and ev.max() <= hi
-    cert = LMICertifier(A, B, 1.0, "derived")
+    cert = families.make("derived", A, B, 1.0)
     for lam in np.quantile(ev, np.linspace(0, 1, 15)):
         assert res.alpha <= constant_sampling_bound(A, lam * B, 1.0).upper_bound
         assert cert.feasible(float(lam), res.alpha) is not None

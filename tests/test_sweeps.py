@@ -1,8 +1,7 @@
 import numpy as np
 import pytest
 
-from sdconsensus import graphs, sweeps
-from sdconsensus.lmi import LMICertifier
+from sdconsensus import families, graphs, sweeps
 from sdconsensus.modes import system_matrices
 from sdconsensus.simulate import initial_conditions, sampling_intervals, simulate
 
@@ -22,7 +21,8 @@ def test_chunk_names_are_stable_when_a_value_is_added():
 def test_figure_kinds():
     assert sweeps.figure_kinds(sweeps.resolve({"tau_bar": [0.5, 1.0]}, DEFAULTS)) == ["tau"]
     assert sweeps.figure_kinds(sweeps.resolve({"kp": [1, 2], "kd": [1, 2]}, DEFAULTS)) == ["gains"]
-    assert sweeps.figure_kinds(sweeps.resolve({"graphs": ["ring:5", "ring:7"]}, DEFAULTS)) == ["size"]
+    sizes = sweeps.resolve({"graphs": ["ring:5", "ring:7"]}, DEFAULTS)
+    assert sweeps.figure_kinds(sizes) == ["size"]
 
 
 def test_run_chunk_matches_direct_certification():
@@ -33,7 +33,7 @@ def test_run_chunk_matches_direct_certification():
     lams = graphs.spectrum(graphs.from_spec("paper").adjacency).eigenvalues[1:]
     for r in rows:
         A, B = system_matrices(1.0, r["kd"], "full")
-        cert = LMICertifier(A, B, 1.0, "derived")
+        cert = families.make("derived", A, B, 1.0)
         direct = min(cert.max_alpha(lam).alpha for lam in lams)
         assert r["alpha"] == pytest.approx(direct, abs=2e-4)
         assert r["sound"] and r["certified_by"] == "modes" and r["modes"] == 5

@@ -46,7 +46,8 @@ def test_benchmark_maximal_intervals(benchmark_tau):
     assert benchmark_tau["derived"] == pytest.approx(benchmark_tau["printed"], rel=2e-3)
     # the paper's functional: better than the input-delay and looped approaches of
     # 2004/2008, slightly below Fridman 2010
-    assert PUBLISHED["Naghshtabrizi et al. 2008"] < benchmark_tau["derived"] < PUBLISHED["Fridman 2010"]
+    derived = benchmark_tau["derived"]
+    assert PUBLISHED["Naghshtabrizi et al. 2008"] < derived < PUBLISHED["Fridman 2010"]
     assert benchmark_tau["derived"] == pytest.approx(1.689, abs=2e-3)
     # the lifted certificate beats every published LMI value above and sits within
     # 0.2 % of the constant-sampling limit
@@ -69,7 +70,7 @@ def test_three_state_system(method, rng):
     B3[2] = [-0.3, -0.2, -0.1]
     res = certify.system_max_alpha(A3, B3, 0.5, method)
     bound = bounds.sequence_bound(A3, B3, 0.5).upper_bound
-    assert res.alpha is not None and 0 < res.alpha
+    assert res.alpha is not None and res.alpha > 0
     if method != "printed":
         assert res.alpha <= bound + 1e-6
 
@@ -110,7 +111,8 @@ def test_cli_max_tau_bar_and_bound_system():
     (["certify-system", "--A", "[[0,1],[-1,-2]]", "--Bd", "[[0]]", "--tau-bar", "1"], "--Bd"),
     (["certify-system", "--A", "nope", "--Bd", "[[0]]", "--tau-bar", "1"], "JSON"),
     (["certify-system", "--A", "[[0,1],[-1,-2]]", "--Bd", "[[0,0],[1,1]]"], "--tau-bar"),
-    (["bound-system", "--A", "[[0,1],[-1,-2]]", "--Bd", "[[0,0],[1,1]]", "--tau-bar", "-1"], "--tau-bar"),
+    (["bound-system", "--A", "[[0,1],[-1,-2]]", "--Bd", "[[0,0],[1,1]]", "--tau-bar", "-1"],
+     "--tau-bar"),
     (["max-lambda2", "--alpha", "0.9"], "--alpha"),
 ])
 def test_cli_system_errors(args, needle):

@@ -50,9 +50,8 @@ def _grid_maps(A, Bd, start, step, count):
 
 
 def _rates(Phi, h):
-    rho = np.abs(np.linalg.eigvals(Phi)).max(axis=1)
     with np.errstate(divide="ignore"):
-        return -np.log(rho) / h
+        return -np.log(spectral_radius(Phi)) / h
 
 
 def periodic_rate(A, Bd, h):
@@ -179,6 +178,24 @@ class SequenceBound:
     sequence: tuple  # interval lengths (s) of one period
 
 
+def spectral_radius(M):
+    """Spectral radius of each matrix of a stack ``(..., m, m)``.
+
+    2×2 matrices use the closed form of their characteristic polynomial (much faster
+    than a batched eigenvalue routine; the sequence search evaluates millions).
+    """
+    M = np.asarray(M, float)
+    if M.shape[-1] != 2:
+        return np.abs(np.linalg.eigvals(M)).max(axis=-1)
+    tr = M[..., 0, 0] + M[..., 1, 1]
+    det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
+    disc = tr * tr - 4.0 * det
+    root = np.sqrt(np.abs(disc))
+    real = 0.5 * (np.abs(tr) + root)  # real roots: the larger modulus
+    cplx = np.sqrt(np.abs(det))  # complex pair: |z|² = det
+    return np.where(disc >= 0, real, cplx)
+
+
 def sequence_rate(A, Bd, seq) -> float:
     """Exact rate ``−ln ρ(Φ(h_p)…Φ(h_1)) / Σh`` of the periodic sequence ``seq``."""
     seq = np.atleast_1d(np.asarray(seq, float))
@@ -190,13 +207,43 @@ def sequence_rate(A, Bd, seq) -> float:
         return float(-np.log(rho) / seq.sum())
 
 
-def sequence_bound(A, Bd, tau_bar, max_len=3, n_grid=24, refine=True) -> SequenceBound:
+def _product_rates(maps, lengths, index):
+    """Rates of the periodic sequences ``index`` (rows of grid indices), vectorised."""
+    M = maps[index[:, 0]]
+    for j in range(1, index.shape[1]):
+        M = maps[index[:, j]] @ M
+    with np.errstate(divide="ignore"):
+        return -np.log(spectral_radius(M)) / lengths[index].sum(axis=1)
+
+
+def _descend(maps, lengths, start, sweeps=6):
+    """Coordinate descent over grid indices: each interval in turn takes its best value."""
+    cur = np.array(start)
+    best = _product_rates(maps, lengths, cur[None])[0]
+    options = np.arange(lengths.size)
+    for _ in range(sweeps):
+        improved = False
+        for j in range(cur.size):
+            cand = np.repeat(cur[None], options.size, axis=0)
+            cand[:, j] = options
+            r = _product_rates(maps, lengths, cand)
+            k = int(np.argmin(r))
+            if r[k] < best - 1e-15:
+                best, cur, improved = float(r[k]), cand[k], True
+        if not improved:
+            break
+    return float(best), cur
+
+
+def sequence_bound(A, Bd, tau_bar, max_len=3, n_grid=24, refine=True, fine=400) -> SequenceBound:
     """Smallest exact rate over periodic sequences of 1..``max_len`` intervals in (0, τ̄].
 
-    All sequences on the grid ``h_j = j τ̄ / n_grid`` are tried (up to rotation),
-    the best of each length is refined by a Nelder–Mead search with the intervals
-    kept in ``(0, τ̄]``, and the constant-sampling bound (with its ``h → 0`` limit)
-    is included, so the result is never above :func:`constant_sampling_bound`.
+    All sequences on the grid ``h_j = j τ̄ / n_grid`` are tried (up to rotation); the
+    best of each length is then refined by coordinate descent on the finer grid
+    ``j τ̄ / fine`` (each interval in turn takes its best value, until none improves).
+    Every rate is that of an actual sequence of exact maps, and the constant-sampling
+    bound (with its ``h → 0`` limit) is included, so the result is never above
+    :func:`constant_sampling_bound`.
 
     Returns
     -------
@@ -204,39 +251,55 @@ def sequence_bound(A, Bd, tau_bar, max_len=3, n_grid=24, refine=True) -> Sequenc
     """
     base = constant_sampling_bound(A, Bd, tau_bar)
     best = SequenceBound(base.upper_bound, (base.h,))
+    if max_len < 2:
+        return best
     h = tau_bar * np.arange(1, n_grid + 1) / n_grid
     Phi = interval_map(A, Bd, h)
     m = Phi.shape[-1]
     prods, lengths = Phi, h
+    if refine:
+        step = tau_bar / fine
+        hf = step * np.arange(1, fine + 1)
+        maps = _grid_maps(A, Bd, step, step, fine)
     for p in range(2, max_len + 1):
         # products Φ(h_p)…Φ(h_1) over the whole grid, one more factor per round
         prods = np.einsum("jab,ibc->ijac", Phi, prods).reshape(-1, m, m)
         lengths = (lengths[:, None] + h[None, :]).reshape(-1)
-        rho = np.abs(np.linalg.eigvals(prods)).max(axis=1)
         with np.errstate(divide="ignore"):
-            r = -np.log(rho) / lengths
+            r = -np.log(spectral_radius(prods)) / lengths
         k = int(np.argmin(r))
-        seq = tuple(float(h[i]) for i in np.unravel_index(k, (n_grid,) * p)[::-1])
-        cand = SequenceBound(float(r[k]), seq)
+        idx = np.unravel_index(k, (n_grid,) * p)[::-1]
+        cand = SequenceBound(float(r[k]), tuple(float(h[i]) for i in idx))
         if refine:
-            cand = _refine_sequence(A, Bd, tau_bar, cand)
+            start = [int(round(h[i] / step)) - 1 for i in idx]
+            val, cur = _descend(maps, hf, start)
+            if val < cand.upper_bound:
+                cand = SequenceBound(val, tuple(float(hf[i]) for i in cur))
         if cand.upper_bound < best.upper_bound - 1e-12:
             best = cand
     return best
 
 
-def _refine_sequence(A, Bd, tau_bar, cand):
-    from scipy.optimize import minimize
+def format_sequence(seq) -> str:
+    """Interval lengths (s) as the tables store them: ``;``-separated, 6 digits."""
+    return ";".join(f"{x:.6g}" for x in seq)
 
-    lo = 1e-6 * tau_bar
 
-    def f(x):
-        return sequence_rate(A, Bd, np.clip(x, lo, tau_bar))
+def mode_upper_bound(A, Bd, tau_bar, n_grid=DEFAULT_GRID, sequence_length=1,
+                     sequence_grid=24) -> dict:
+    """The best upper bound of one mode: constant sampling, then periodic sequences.
 
-    res = minimize(f, np.array(cand.sequence), method="Nelder-Mead",
-                   options={"xatol": 1e-7 * tau_bar, "fatol": 1e-10, "maxiter": 400})
-    x = np.clip(res.x, lo, tau_bar)
-    val = sequence_rate(A, Bd, x)
-    if val < cand.upper_bound:
-        return SequenceBound(val, tuple(float(v) for v in x))
-    return cand
+    Returns
+    -------
+    dict with ``upper_bound`` (1/s), ``h`` and ``constant_bound`` (the best constant
+    interval, ``h = 0`` for the continuous-time limit) and ``worst_sequence`` (the
+    intervals attaining ``upper_bound``, as :func:`format_sequence` writes them)
+    """
+    b = constant_sampling_bound(A, Bd, tau_bar, n_grid=n_grid)
+    ub, seq = b.upper_bound, (b.h,)
+    if sequence_length > 1:
+        sb = sequence_bound(A, Bd, tau_bar, max_len=sequence_length, n_grid=sequence_grid)
+        if sb.upper_bound < ub:
+            ub, seq = sb.upper_bound, sb.sequence
+    return {"upper_bound": float(ub), "h": b.h, "constant_bound": b.upper_bound,
+            "worst_sequence": format_sequence(seq)}

@@ -13,7 +13,8 @@ import time
 import numpy as np
 
 from . import bounds as _bounds
-from .lmi import DEFAULT_MARGIN, LMICertifier
+from . import families
+from .engine import DEFAULT_MARGIN
 from .modes import distinct_modes, system_matrices
 
 log = logging.getLogger(__name__)
@@ -22,28 +23,7 @@ log = logging.getLogger(__name__)
 DEFAULT_SOUNDNESS_TOL = 1e-6
 
 
-def mode_certifier(A, B, tau_bar, method, margin=DEFAULT_MARGIN, backend="clarabel",
-                   cells=None):
-    """``lam -> ModeCertificate`` for one (A, B, τ̄) and method.
-
-    ``printed``/``derived`` compile one LMI problem and re-solve it for every λ;
-    ``lifted`` needs ``Φ(h)`` of each mode and compiles one problem per λ.
-    """
-    if method == "lifted":
-        from .lifted import DEFAULT_CELLS, LiftedCertifier
-
-        def run(lam, tol, alpha_max=None):
-            c = LiftedCertifier(A, lam * B, tau_bar, cells=cells or DEFAULT_CELLS,
-                                margin=margin)
-            res = c.max_alpha(tol=tol, alpha_max=alpha_max)
-            res.lam = float(lam)
-            return res
-        return run
-    cert = LMICertifier(A, B, tau_bar, method=method, margin=margin, backend=backend)
-    return lambda lam, tol, alpha_max=None: cert.max_alpha(lam, tol=tol, alpha_max=alpha_max)
-
-
-def network_max_alpha(run, lambdas, upper_bounds, tol=1e-4):
+def network_max_alpha(family, lambdas, upper_bounds, tol=1e-4, on_mode=None):
     """Network rate (minimum over modes) without certifying every mode to the end.
 
     Modes are taken in order of increasing upper bound; once a network value
@@ -58,7 +38,10 @@ def network_max_alpha(run, lambdas, upper_bounds, tol=1e-4):
     order = np.argsort(upper_bounds, kind="stable")
     net, binding = None, None
     for k in order:
-        res = run(float(lambdas[k]), tol, alpha_max=None if net is None else net + 0.5 * tol)
+        res = family.max_alpha(float(lambdas[k]), tol=tol,
+                               alpha_max=None if net is None else net + 0.5 * tol)
+        if on_mode is not None:
+            on_mode(res)
         if res.alpha is None:
             return None, float(lambdas[k])
         if net is None or res.alpha < net:
@@ -70,8 +53,8 @@ def certify_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant, method,
                         tol=1e-4, margin=DEFAULT_MARGIN, backend="clarabel", cells=None):
     """Maximal certified α for every distinct mode and every (k_p, k_d, τ̄).
 
-    For the LMI methods one problem is compiled per (k_p, k_d, τ̄) and re-solved
-    for each mode and bisection step; the lifted method compiles one per mode.
+    One problem is compiled per (k_p, k_d, τ̄) and method and re-solved for each
+    mode and search step.
 
     Returns
     -------
@@ -86,9 +69,9 @@ def certify_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant, method,
     for n, (kp, kd, tau) in enumerate(combos, 1):
         start = time.perf_counter()
         A, B = system_matrices(kp, kd, variant)
-        run = mode_certifier(A, B, tau, method, margin, backend, cells)
-        for i, (lam, mu) in enumerate(zip(lams, mult)):
-            res = run(lam, tol)
+        family = families.make(method, A, B, tau, margin=margin, backend=backend, cells=cells)
+        for i, (lam, mu) in enumerate(zip(lams, mult, strict=True)):
+            res = family.max_alpha(lam, tol=tol)
             rows.append(dict(graph=graph, kp=float(kp), kd=float(kd), tau_bar=float(tau),
                              variant=variant, method=method, mode=i, **{"lambda": lam},
                              multiplicity=int(mu), alpha=res.alpha,
@@ -119,17 +102,9 @@ def bound_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant,
     for kp, kd, tau in itertools.product(kps, kds, tau_bars):
         A, B = system_matrices(kp, kd, variant)
         for i, lam in enumerate(lams):
-            b = _bounds.constant_sampling_bound(A, lam * B, tau, n_grid=n_grid)
-            ub, seq = b.upper_bound, (b.h,)
-            if sequence_length > 1:
-                sb = _bounds.sequence_bound(A, lam * B, tau, max_len=sequence_length,
-                                            n_grid=sequence_grid)
-                if sb.upper_bound < ub:
-                    ub, seq = sb.upper_bound, sb.sequence
+            b = _bounds.mode_upper_bound(A, lam * B, tau, n_grid, sequence_length, sequence_grid)
             rows.append(dict(graph=graph, kp=float(kp), kd=float(kd), tau_bar=float(tau),
-                             variant=variant, mode=i, **{"lambda": lam},
-                             upper_bound=ub, h=b.h, constant_bound=b.upper_bound,
-                             worst_sequence=";".join(f"{x:.6g}" for x in seq)))
+                             variant=variant, mode=i, **{"lambda": lam}, **b))
     return rows
 
 
@@ -170,7 +145,8 @@ def network_summary(mode_rows, soundness_tol=DEFAULT_SOUNDNESS_TOL):
             j = int(np.argmin(alphas))
             alpha, binding = alphas[j], rows[j]["lambda"]
         ub = min(r["upper_bound"] for r in rows) if rows else None
-        out.append(dict(zip(("graph", "kp", "kd", "tau_bar", "variant", "method"), key),
+        names = ("graph", "kp", "kd", "tau_bar", "variant", "method")
+        out.append(dict(zip(names, key, strict=True),
                         alpha=alpha, binding_lambda=binding, upper_bound=ub,
                         sound=all(r["sound"] for r in rows),
                         solver_failures=int(sum(r.get("solver_failures") or 0 for r in rows)),
@@ -233,20 +209,6 @@ def merge_bounds(cert_rows, bound_rows):
 
 
 # -- any sampled-data system ẏ = A y + B_d y(t_k) ---------------------------------
-SYSTEM_METHODS = ("printed", "derived", "lifted")
-
-
-def system_certifier(A, Bd, tau_bar, method, margin=DEFAULT_MARGIN, cells=None):
-    """A compiled certifier of ``ẏ = A y + B_d y(t_k)`` (mode λ = 1 of ``(A, B_d)``)."""
-    if method == "lifted":
-        from .lifted import DEFAULT_CELLS, LiftedCertifier
-
-        return LiftedCertifier(A, Bd, tau_bar, cells=cells or DEFAULT_CELLS, margin=margin)
-    if method not in ("printed", "derived"):
-        raise ValueError(f"method must be one of {SYSTEM_METHODS}, got {method!r}")
-    return LMICertifier(A, Bd, tau_bar, method=method, margin=margin)
-
-
 def system_max_alpha(A, Bd, tau_bar, method="derived", tol=1e-4, margin=DEFAULT_MARGIN,
                      cells=None):
     """Maximal certified decay rate (1/s) of a sampled-data system for intervals in (0, τ̄].
@@ -256,17 +218,13 @@ def system_max_alpha(A, Bd, tau_bar, method="derived", tol=1e-4, margin=DEFAULT_
     ModeCertificate
         ``alpha`` is ``None`` if not even α = 0 is certified.
     """
-    cert = system_certifier(A, Bd, tau_bar, method, margin, cells)
-    if method == "lifted":
-        return cert.max_alpha(tol=tol)
-    return cert.max_alpha(1.0, tol=tol)
+    fam = families.make(method, A, Bd, tau_bar, margin=margin, cells=cells)
+    return fam.max_alpha(1.0, tol=tol)
 
 
 def _feasible(A, Bd, tau_bar, method, alpha, margin, cells):
-    if method != "lifted" and not alpha < 1.0 / (2.0 * tau_bar):
-        return False
-    cert = system_certifier(A, Bd, tau_bar, method, margin, cells)
-    return (cert.feasible(alpha) if method == "lifted" else cert.feasible(1.0, alpha)) is not None
+    fam = families.make(method, A, Bd, tau_bar, margin=margin, cells=cells)
+    return fam.feasible(1.0, alpha) is not None
 
 
 def system_max_tau_bar(A, Bd, method="derived", alpha=0.0, rtol=1e-4,

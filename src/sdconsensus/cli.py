@@ -16,8 +16,9 @@ import sys
 
 import numpy as np
 
-from . import bounds, certify, graphs
-from .lmi import DEFAULT_MARGIN, METHODS
+from . import bounds, certify, families, graphs
+from .engine import DEFAULT_MARGIN
+from .families import METHODS
 from .modes import VARIANTS, system_matrices
 
 
@@ -73,7 +74,8 @@ def _matrix(text):
     try:
         M = np.array(json.loads(text), dtype=float)
     except (ValueError, TypeError):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a JSON matrix like [[0,1],[-1,-2]]") from None
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a JSON matrix like [[0,1],[-1,-2]]") from None
     if M.ndim != 2 or M.shape[0] != M.shape[1] or M.size == 0:
         raise argparse.ArgumentTypeError(f"{text!r} is not a square matrix")
     if not np.all(np.isfinite(M)):
@@ -107,7 +109,7 @@ def _system_options(p, with_method):
     p.add_argument("--variant", type=_choices(VARIANTS), default=["full"],
                    help="full and/or position (default full)")
     if with_method:
-        p.add_argument("--method", type=_choices(METHODS + ("lifted",)), default=["derived"],
+        p.add_argument("--method", type=_choices(METHODS), default=["derived"],
                        help="printed, derived and/or lifted (default derived)")
         p.add_argument("--tol", type=_positive_float(0.01), default=1e-4,
                        help="bisection tolerance on alpha, 1/s (default 1e-4)")
@@ -129,16 +131,19 @@ def build_parser() -> argparse.ArgumentParser:
     _system_options(c, with_method=True)
     b = sub.add_parser("bound", help="exact constant-sampling upper bound of every mode")
     _system_options(b, with_method=False)
-    for name, helptext in (("certify-system", "maximal certified α (or τ̄) of ẏ = A y + B_d y(t_k)"),
-                           ("bound-system", "exact upper bound on α (or τ̄) of ẏ = A y + B_d y(t_k)")):
+    for name, helptext in (
+            ("certify-system", "maximal certified α (or τ̄) of ẏ = A y + B_d y(t_k)"),
+            ("bound-system", "exact upper bound on α (or τ̄) of ẏ = A y + B_d y(t_k)")):
         q = sub.add_parser(name, help=helptext)
-        q.add_argument("--A", type=_matrix, required=True, help="JSON matrix, e.g. '[[0,1],[-1,-2]]'")
+        q.add_argument("--A", type=_matrix, required=True,
+                       help="JSON matrix, e.g. '[[0,1],[-1,-2]]'")
         q.add_argument("--Bd", type=_matrix, required=True, help="JSON matrix of the sampled term")
         mode = q.add_mutually_exclusive_group(required=True)
         mode.add_argument("--tau-bar", type=_positive_float(), help="maximal sampling interval (s)")
         mode.add_argument("--max-tau-bar", action="store_true",
                           help="find the largest tau_bar for rate --alpha instead")
-        q.add_argument("--alpha", type=float, default=0.0, help="rate for --max-tau-bar (default 0)")
+        q.add_argument("--alpha", type=float, default=0.0,
+                       help="rate for --max-tau-bar (default 0)")
         if name == "certify-system":
             q.add_argument("--method", choices=("printed", "derived", "lifted"), default="derived")
             q.add_argument("--tol", type=_positive_float(0.01), default=1e-4)
@@ -149,7 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
     ml.add_argument("--kd", type=_positive_float(), default=2.0)
     ml.add_argument("--tau-bar", type=_positive_float(), default=1.0)
     ml.add_argument("--variant", choices=VARIANTS, default="full")
-    ml.add_argument("--method", choices=METHODS, default="derived")
+    ml.add_argument("--method", choices=("printed", "derived"), default="derived")
     ml.add_argument("--alpha", type=float, required=True)
     ml.add_argument("--lambda-min", type=float, default=-1.0)
     ml.add_argument("--json", action="store_true")
@@ -232,8 +237,10 @@ def cmd_certify_range(args):
     from .spectral import max_alpha_interval
 
     a, b = args.lambda_range
-    if "lifted" in args.method:
-        raise UsageError("--lambda-range certifies with the LMI methods only (printed, derived)")
+    single = [m for m in args.method if not families.supports_vertices(m)]
+    if single:
+        raise UsageError(f"--lambda-range needs a method that certifies intervals of lambda; "
+                         f"{', '.join(single)} certifies one mode at a time")
     spec = f"[{a:g},{b:g}]"
     grid = _range_bound_modes(a, b)
     out = []

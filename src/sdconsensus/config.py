@@ -12,6 +12,7 @@ import copy
 import pathlib
 
 import jsonschema
+import jsonschema.exceptions
 import yaml
 
 from . import graphs
@@ -66,7 +67,8 @@ def validate_config(config, schema) -> dict:
     if config is None:
         config = {}
     if not isinstance(config, dict):
-        raise ConfigError(f"config key '<top level>': must be a mapping, got {type(config).__name__}")
+        raise ConfigError("config key '<top level>': must be a mapping, got "
+                          f"{type(config).__name__}")
     cfg = copy.deepcopy(config)
     _fill_defaults(cfg, schema, schema)
     validator = jsonschema.Draft7Validator(schema)
@@ -74,12 +76,42 @@ def validate_config(config, schema) -> dict:
                                                                 list(map(str, e.absolute_path))))
     if errors:
         e = errors[0]
+        while e.context:  # a oneOf (list or range): report the alternative that came closest
+            # an alternative whose type matched failed deeper: that is the user's mistake
+            typed = [c for c in e.context if c.validator != "type" or c.relative_path]
+            e = max(typed, key=lambda c: len(c.absolute_path)) if typed else \
+                jsonschema.exceptions.best_match(e.context)
         msg = e.message
         if e.validator == "additionalProperties":
             msg = msg.replace("Additional properties are not allowed", "unknown key")
         raise ConfigError(f"config key '{_key(e.absolute_path)}': {msg}")
+    cfg = _expand_ranges(cfg)
     _semantic_checks(cfg)
     return _sorted(cfg)
+
+
+def expand_range(r) -> list:
+    """The values of a ``{start, stop, num, spacing}`` range, rounded to 12 digits."""
+    import numpy as np
+
+    if r.get("spacing", "linear") == "log":
+        vals = np.geomspace(r["start"], r["stop"], r["num"])
+    else:
+        vals = np.linspace(r["start"], r["stop"], r["num"])
+    return [float(v) for v in np.unique(np.round(vals, 12))]
+
+
+_RANGE_KEYS = ("kp", "kd", "tau_bar", "tau_bars")
+
+
+def _expand_ranges(value):
+    """Every range object under a list-valued numeric key, as its list of values."""
+    if isinstance(value, dict):
+        return {k: (expand_range(v) if k in _RANGE_KEYS and isinstance(v, dict)
+                    else _expand_ranges(v)) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_expand_ranges(v) for v in value]
+    return value
 
 
 def _sorted(value):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import bounds as _bounds
-from .modes import beta_closed_form, consensus_mode_map, interval_map, system_matrices
+from .modes import beta_closed_form, consensus_mode_map, system_matrices
 from .simulate import disagreement, initial_conditions, sampling_intervals, simulate
 
 LAWS = ("uniform", "periodic", "worst")
@@ -98,6 +98,20 @@ def monte_carlo(adj, pi, eigenvalues, kp, kd, tau_bar, variant, runs, seed, hori
     return rows
 
 
+DECAY_COLUMNS = ["graph", "kp", "kd", "tau_bar", "variant", "law", "run", "rate", "stderr",
+                 "residual", "t_start", "t_end", "points", "intervals", "sequence",
+                 "exact_rate"]
+
+
+def decay_table(frames):
+    """One sorted table of Monte Carlo runs from the per-(graph, variant) tables."""
+    import pandas as pd
+
+    df = pd.concat(frames, ignore_index=True)[DECAY_COLUMNS]
+    return df.sort_values(["graph", "variant", "law", "run"], kind="mergesort").reset_index(
+        drop=True)
+
+
 # -- consensus value ---------------------------------------------------------------
 def consensus_prediction(kp, kd, variant, intervals, z0, zdot0):
     """Consensus position and velocity after ``intervals`` from the λ = 1 recursion.
@@ -109,6 +123,41 @@ def consensus_prediction(kp, kd, variant, intervals, z0, zdot0):
     mu, beta = consensus_mode_map(kp, kd, variant, np.asarray(intervals, float))
     prods = np.concatenate([[1.0], np.cumprod(beta)[:-1]])
     return float(z0 + np.sum(mu * prods) * zdot0), float(np.prod(beta) * zdot0)
+
+
+def consensus_table(sims, kp, kd):
+    """Predicted (λ = 1 recursion) against simulated consensus value, per variant.
+
+    Parameters
+    ----------
+    sims : mapping variant -> simulation arrays (``x, v, pi, intervals, t_samples``)
+
+    Returns
+    -------
+    list of dict
+    """
+    rows = []
+    for variant, sim in sims.items():
+        pi = sim["pi"]
+        z0, zd0 = float(sim["x"][0] @ pi), float(sim["v"][0] @ pi)
+        zk, zdk = consensus_prediction(kp, kd, variant, sim["intervals"], z0, zd0)
+        zs, zds = float(sim["x"][-1] @ pi), float(sim["v"][-1] @ pi)
+        rows.append(dict(variant=variant, intervals=int(sim["intervals"].size),
+                         horizon=float(sim["t_samples"][-1]), predicted_position=zk,
+                         simulated_position=zs, predicted_velocity=zdk,
+                         simulated_velocity=zds, position_error=abs(zk - zs),
+                         velocity_error=abs(zdk - zds), initial_position=z0,
+                         initial_velocity=zd0))
+    return rows
+
+
+def paper_example(frame, facts=None):
+    """Rows of a result table that belong to the paper's example (graph and gains)."""
+    from .tables import paper_facts
+
+    ex = (facts or paper_facts())["example"]
+    return frame[(frame["graph"] == "paper") & (frame["kp"] == ex["kp"])
+                 & (frame["kd"] == ex["kd"]) & (frame["tau_bar"] == ex["tau_bar"])]
 
 
 # -- the claims audit ---------------------------------------------------------------
@@ -128,7 +177,8 @@ def case_b_check(kp=1.0, kd=2.0):
     """The paper's Case B value β' = −e^{sT}, s = −k_d/2, against the exact β (k_d² = 4k_p)."""
     h, beta = _beta_grid(kp, kd, hmax=10.0, n=2000)
     printed = -np.exp(-kd / 2 * h)
-    return float(np.abs(printed - beta).max()), float(np.abs(beta_closed_form(kp, kd, h) - beta).max())
+    ours = beta_closed_form(kp, kd, h)
+    return float(np.abs(printed - beta).max()), float(np.abs(ours - beta).max())
 
 
 def case2_check(kp=2.0, kd=1.0):
@@ -173,17 +223,14 @@ def audit_claims(certs, modes, decay=None, facts=None, tol=1e-6):
     from .tables import paper_facts
 
     facts = facts or paper_facts()
-    ex = facts["example"]
     rows = []
-    key = (certs["graph"] == "paper") & (certs["kp"] == ex["kp"]) & (certs["kd"] == ex["kd"]) \
-        & (certs["tau_bar"] == ex["tau_bar"])
-    mkey = (modes["graph"] == "paper") & (modes["kp"] == ex["kp"]) & (modes["kd"] == ex["kd"]) \
-        & (modes["tau_bar"] == ex["tau_bar"])
+    certs = paper_example(certs, facts)
+    modes = paper_example(modes, facts)
     claimed = {c["variant"]: float(c["alpha"]) for c in facts["claims"] if "alpha" in c}
     best = {}
     for variant, alpha in claimed.items():
-        c = certs[key & (certs["variant"] == variant)]
-        m = modes[mkey & (modes["variant"] == variant)]
+        c = certs[certs["variant"] == variant]
+        m = modes[modes["variant"] == variant]
         if c.empty:
             continue
         bound = float(c["upper_bound"].iloc[0])

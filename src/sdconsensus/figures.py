@@ -135,13 +135,14 @@ def curve_figure(certs, bounds, x, xlabel, title, paths, style=None):
     variants = [v for v in ("full", "position") if v in set(certs["variant"])]
     fig, axes = plt.subplots(len(variants), 1, sharex=True, squeeze=False,
                              figsize=(s["width"], s["height"]), layout="constrained")
-    for ax, variant in zip(axes[:, 0], variants):
+    for ax, variant in zip(axes[:, 0], variants, strict=True):
         b = bounds[bounds["variant"] == variant].sort_values(x)
         ax.plot(b[x], b["upper_bound"], color="k", lw=1.4, label="exact upper bound")
         for method, grp in certs[certs["variant"] == variant].groupby("method", sort=True):
             g = grp.sort_values(x)
             ax.plot(g[x], g["alpha"], ms=3.5, lw=1.1, label=f"{method}",
                     **_METHOD_STYLE.get(method, {}))
+            _mark_uncertified(ax, g[x], g["alpha"], method)
         ax.set_ylabel(r"decay rate $\alpha$ (1/s)")
         ax.set_title(f"{variant} protocol", fontsize="medium")
         top = np.nanmax(np.r_[b["upper_bound"].to_numpy(float), certs["alpha"].to_numpy(float)])
@@ -150,6 +151,20 @@ def curve_figure(certs, bounds, x, xlabel, title, paths, style=None):
     fig.suptitle(title)
     _legend(fig, axes[0, 0], 6)
     save(fig, paths, s["dpi"])
+
+
+def _mark_uncertified(ax, x, alpha, method):
+    """Crosses on the axis where ``method`` certified nothing: a gap is never silent."""
+    miss = np.asarray(pd_isna_array(alpha))
+    if miss.any():
+        color = _METHOD_STYLE.get(method, {}).get("color")
+        ax.plot(np.asarray(x, float)[miss], np.zeros(miss.sum()), ls="none", marker="x",
+                ms=4, color=color, clip_on=False, zorder=4,
+                label=f"{method}: nothing certified")
+
+
+def pd_isna_array(values):
+    return np.array([pd_isna(v) for v in values], bool)
 
 
 def _pick(values, preferred):
@@ -206,7 +221,7 @@ def sweep_figure(df, kind, title, paths, style=None):
                              figsize=(s["width"], s["height"]), layout="constrained")
     kp, kd = _pick(df["kp"], 1.0), _pick(df["kd"], 2.0)
     sub = df[(df["kp"] == kp) & (df["kd"] == kd)]
-    for ax, variant in zip(axes[:, 0], variants):
+    for ax, variant in zip(axes[:, 0], variants, strict=True):
         g = sub[sub["variant"] == variant]
         if kind == "tau":
             g = g[g["graph"] == g["graph"].iloc[0]] if len(g) else g
@@ -216,6 +231,7 @@ def sweep_figure(df, kind, title, paths, style=None):
                 gm = gm.sort_values("tau_bar")
                 ax.plot(gm["tau_bar"], gm["alpha"], ms=3.5, lw=1.1, label=method,
                         **_METHOD_STYLE.get(method, {}))
+                _mark_uncertified(ax, gm["tau_bar"], gm["alpha"], method)
             ax.set_xlabel(r"maximal sampling interval $\bar\tau$ (s)")
         else:
             g = g[g["tau_bar"] == _pick(g["tau_bar"], 1.0)] if len(g) else g
@@ -256,7 +272,7 @@ def decay_figure(decay, certs, paths, style=None):
     fig, axes = plt.subplots(1, len(variants), squeeze=False, sharey=True,
                              figsize=(s["width"], 0.7 * s["height"]), layout="constrained")
     laws = ["uniform", "periodic", "worst"]
-    for ax, variant in zip(axes[0], variants):
+    for ax, variant in zip(axes[0], variants, strict=True):
         d = decay[decay["variant"] == variant]
         for i, law in enumerate(laws):
             r = d[d["law"] == law]["rate"].to_numpy(float)

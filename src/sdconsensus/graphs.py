@@ -10,7 +10,8 @@ A graph is given by a *spec* string:
     an ``R × C`` grid;
 ``file:PATH``
     an adjacency matrix in a CSV file of 0/1 entries (no header);
-``erdos_renyi:N:P:SEED``, ``geometric:N:R:SEED``, ``barabasi_albert:N:M:SEED``, ``watts_strogatz:N:K:P:SEED``
+``erdos_renyi:N:P:SEED``, ``geometric:N:R:SEED``, ``barabasi_albert:N:M:SEED``,
+``watts_strogatz:N:K:P:SEED``
     seeded random graphs from networkx (G(N, P); random geometric with radius R in
     the unit square; preferential attachment with M edges per new node; ring of
     N nodes with K neighbours rewired with probability P).  The seed is part of
@@ -114,12 +115,19 @@ def _count(spec: str, arg: str, minimum: int) -> int:
     return n
 
 
+def _nx():
+    import networkx  # imported only to build a random family
+
+    return networkx
+
+
 RANDOM_FAMILIES = {
     # name: (argument kinds after N, networkx builder)
-    "erdos_renyi": ("f", lambda n, a, seed: __import__("networkx").gnp_random_graph(n, a[0], seed=seed)),
-    "geometric": ("f", lambda n, a, seed: __import__("networkx").random_geometric_graph(n, a[0], seed=seed)),
-    "barabasi_albert": ("i", lambda n, a, seed: __import__("networkx").barabasi_albert_graph(n, a[0], seed=seed)),
-    "watts_strogatz": ("if", lambda n, a, seed: __import__("networkx").watts_strogatz_graph(n, a[0], a[1], seed=seed)),
+    "erdos_renyi": ("f", lambda n, a, seed: _nx().gnp_random_graph(n, a[0], seed=seed)),
+    "geometric": ("f", lambda n, a, seed: _nx().random_geometric_graph(n, a[0], seed=seed)),
+    "barabasi_albert": ("i", lambda n, a, seed: _nx().barabasi_albert_graph(n, a[0], seed=seed)),
+    "watts_strogatz": ("if", lambda n, a, seed: _nx().watts_strogatz_graph(n, a[0], a[1],
+                                                                          seed=seed)),
 }
 
 
@@ -140,7 +148,7 @@ def _random_graph(spec):
         raise GraphError(f"graph {spec!r}: expected {fam}:{names}")
     n = _count(spec, parts[0], 2)
     args = []
-    for kind, text in zip(kinds, parts[1:-1]):
+    for kind, text in zip(kinds, parts[1:-1], strict=True):
         try:
             args.append(int(text) if kind == "i" else float(text))
         except ValueError:
@@ -325,3 +333,15 @@ def spectrum(adj) -> Spectrum:
     lam[np.abs(lam) < 1e-13] = 0.0
     T = s[:, None] * U
     return Spectrum(lam, T, d / d.sum())
+
+
+def record(spec: str) -> dict:
+    """JSON-ready description of a graph: adjacency, degrees, W, spectrum, π."""
+    g = from_spec(spec)
+    sp = spectrum(g.adjacency)
+    return {"name": spec, "slug": slug(spec), "n": g.n,
+            "edges": int(g.adjacency.sum() // 2),
+            "adjacency": g.adjacency.astype(int).tolist(),
+            "degrees": g.degrees.astype(int).tolist(),
+            "W": weighted_adjacency(g.adjacency).tolist(),
+            "eigenvalues": sp.eigenvalues.tolist(), "pi": sp.pi.tolist()}

@@ -8,7 +8,6 @@ import os
 import pathlib
 import tempfile
 
-
 _UMASK = os.umask(0)
 os.umask(_UMASK)
 
@@ -62,10 +61,41 @@ def write_npz(path, arrays: dict) -> None:
 
     import numpy as np
 
-    with atomic_path(path) as tmp:
-        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_STORED) as zf:
-            for name in sorted(arrays):
-                info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
-                with zf.open(info, "w", force_zip64=True) as fh:
-                    np.lib.format.write_array(fh, np.asarray(arrays[name]),
-                                              allow_pickle=False)
+    with atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w",
+                                                   compression=zipfile.ZIP_STORED) as zf:
+        for name in sorted(arrays):
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            with zf.open(info, "w", force_zip64=True) as fh:
+                np.lib.format.write_array(fh, np.asarray(arrays[name]), allow_pickle=False)
+
+
+def read_json(path):
+    """The JSON document at ``path``."""
+    with open(path) as fh:
+        return json.load(fh)
+
+
+def read_records(path, text_columns=("worst_sequence", "sequence")):
+    """Rows of a CSV table as dicts, ``None`` where a cell is empty.
+
+    Columns named in ``text_columns`` stay strings (a sequence such as ``"1"`` must
+    not become a number); numpy scalars become Python numbers.
+    """
+    import numpy as np
+    import pandas as pd
+
+    df = pd.read_csv(path, dtype={c: str for c in text_columns})
+    recs = df.astype(object).where(df.notna(), None).to_dict("records")
+    for r in recs:
+        for k, v in r.items():
+            if isinstance(v, (np.floating, np.integer, np.bool_)):
+                r[k] = v.item()
+    return recs
+
+
+def read_npz(path) -> dict:
+    """Every array of an ``.npz`` file, loaded."""
+    import numpy as np
+
+    with np.load(path) as z:
+        return {k: z[k] for k in z.files}

@@ -34,10 +34,7 @@ def system_matrices(kp: float, kd: float, variant: str = "full"):
     if variant not in VARIANTS:
         raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
     A = np.array([[0.0, 1.0], [-kp, -kd]])
-    if variant == "full":
-        B = np.array([[0.0, 0.0], [kp, kd]])
-    else:
-        B = np.array([[0.0, 0.0], [kp, 0.0]])
+    B = np.array([[0.0, 0.0], [kp, kd]]) if variant == "full" else np.array([[0.0, 0.0], [kp, 0.0]])
     return A, B
 
 

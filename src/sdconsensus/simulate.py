@@ -83,10 +83,7 @@ def sampling_intervals(rng: np.random.Generator, tau_bar: float, horizon: float,
     if not horizon > 0:
         raise ValueError(f"horizon must be > 0, got {horizon}")
     n_max = int(np.ceil(horizon / low)) + 1
-    if law == "uniform":
-        h = rng.uniform(low, high, size=n_max)
-    else:
-        h = np.full(n_max, high)
+    h = rng.uniform(low, high, size=n_max) if law == "uniform" else np.full(n_max, high)
     ends = np.cumsum(h)
     k = int(np.searchsorted(ends, horizon)) + 1
     h = h[:k].copy()
@@ -195,3 +192,10 @@ def initial_conditions(rng: np.random.Generator, n: int, x_range=(-5.0, 5.0),
     x0 = rng.uniform(*x_range, size=n)
     v0 = rng.uniform(*v_range, size=n)
     return x0, v0
+
+
+def simulation_rng(seed: int, spec: str) -> np.random.Generator:
+    """Generator for one graph's simulation: both variants share its draws."""
+    import zlib
+
+    return np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(spec.encode())]))

@@ -1,7 +1,8 @@
 """Spectrum-free certificates: every mode λ in an interval ``[a, b]`` at once.
 
 With ``B_d = λB`` substituted, the LMIs of :mod:`sdconsensus.lmi` are affine in
-``(λ, μ)`` where ``μ = λ²`` enters only through ``B_dᵀRB_d``.  On ``[a, b]`` the curve
+``(λ, μ)`` where ``μ = λ²`` enters only through ``B_dᵀRB_d`` (any family with
+``supports_vertices`` has this form).  On ``[a, b]`` the curve
 ``(λ, λ²)`` lies in the triangle with vertices ``(a, a²)``, ``(b, b²)`` and
 ``((a + b)/2, ab)`` (the chord and the two end tangents of a convex curve), so one
 ``(P, Q, R, S)`` feasible at the three vertices certifies every λ of the interval.
@@ -16,7 +17,8 @@ import dataclasses
 
 import numpy as np
 
-from .lmi import LMICertifier
+from . import families
+from .engine import ConicFamily
 
 
 @dataclasses.dataclass
@@ -36,7 +38,7 @@ def triangle(a: float, b: float):
     return [(a, a * a), (b, b * b), (0.5 * (a + b), a * b)]
 
 
-def certify_interval(cert: LMICertifier, a, b, alpha, max_depth=4):
+def certify_interval(family: ConicFamily, a, b, alpha, max_depth=4):
     """Certify rate ``alpha`` for every λ in ``[a, b]``.
 
     Returns
@@ -49,9 +51,10 @@ def certify_interval(cert: LMICertifier, a, b, alpha, max_depth=4):
 
     def rec(lo, hi, depth):
         nonlocal solves, failures
-        c, failed, _ = cert._solve(triangle(lo, hi), alpha)
+        r = family.test(triangle(lo, hi), alpha)
+        c = r.certificate
         solves += 1
-        failures += failed
+        failures += r.failed
         if c is not None:
             return [(lo, hi)]
         if depth >= max_depth:
@@ -63,7 +66,9 @@ def certify_interval(cert: LMICertifier, a, b, alpha, max_depth=4):
         right = rec(mid, hi, depth + 1)
         return None if right is None else left + right
 
-    if not 0 <= alpha < cert.alpha_sup:
+    if not family.supports_vertices:
+        raise ValueError(f"the {family.name} family certifies one mode at a time")
+    if not 0 <= alpha < family.cap([(a, a * a)]):
         return None, 0, 0
     return rec(float(a), float(b), 0), solves, failures
 
@@ -77,19 +82,19 @@ def max_alpha_interval(A, B, tau_bar, a, b, method="derived", tol=1e-4, max_dept
     IntervalCertificate
     """
     kw = {} if margin is None else {"margin": margin}
-    cert = LMICertifier(A, B, tau_bar, method=method, **kw)
+    fam = families.make(method, A, B, tau_bar, **kw)
     solves = failures = 0
-    lo, hi, best = 0.0, cert.alpha_sup, None
+    lo, hi, best = 0.0, fam.cap([(a, a * a)]), None
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
-        pieces, s, f = certify_interval(cert, a, b, mid, max_depth)
+        pieces, s, f = certify_interval(fam, a, b, mid, max_depth)
         solves, failures = solves + s, failures + f
         if pieces is None:
             hi = mid
         else:
             lo, best = mid, pieces
     if best is None:
-        best, s, f = certify_interval(cert, a, b, 0.0, max_depth)
+        best, s, f = certify_interval(fam, a, b, 0.0, max_depth)
         solves, failures = solves + s, failures + f
         if best is None:
             return IntervalCertificate(None, [], solves, failures)
@@ -106,13 +111,13 @@ def max_lambda2(A, B, tau_bar, alpha, method="derived", lower=-1.0, tol=1e-4, ma
     float or None
         ``None`` if not even ``[lower, lower]`` is certified.
     """
-    cert = LMICertifier(A, B, tau_bar, method=method)
-    if certify_interval(cert, lower, lower, alpha, max_depth)[0] is None:
+    fam = families.make(method, A, B, tau_bar)
+    if certify_interval(fam, lower, lower, alpha, max_depth)[0] is None:
         return None
     lo, hi = float(lower), 1.0
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
-        if certify_interval(cert, lower, mid, alpha, max_depth)[0] is not None:
+        if certify_interval(fam, lower, mid, alpha, max_depth)[0] is not None:
             lo = mid
         else:
             hi = mid

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from . import bounds as _bounds
-from . import certify, graphs
+from . import certify, families, graphs
 from .modes import distinct_modes, system_matrices
 
 log = logging.getLogger(__name__)
@@ -42,10 +42,14 @@ def chunk_name(graph, variant, method, tau_bar, kp) -> str:
 
 
 def resolve(sweep: dict, defaults: dict) -> dict:
-    """A sweep's lists, with the top-level config's values for the keys it omits."""
+    """A sweep's lists, with the top-level config's values for the keys it omits.
+
+    ``tol`` (the search tolerance on α) defaults to ``certify.tol``.
+    """
     out = {}
     for key in SWEEP_KEYS:
         out[key] = list(sweep.get(key, defaults[key]))
+    out["tol"] = float(sweep.get("tol", defaults.get("certify", {}).get("tol", 1e-4)))
     return out
 
 
@@ -111,23 +115,21 @@ def run_chunk(chunk: dict, tol=1e-4, margin=1e-7, cells=None, n_grid=_bounds.DEF
         ub = [_bounds.constant_sampling_bound(A, lam * B, tau, n_grid=n_grid).upper_bound
               for lam in lams]
         failures = 0
-        if interval is not None and method != "lifted":
+        if interval is not None and families.supports_vertices(method):
             res = max_alpha_interval(A, B, tau, *interval, method=method, tol=tol,
                                      margin=margin)
             alpha, binding, by = res.alpha, None, "interval"
             failures = res.solver_failures
         elif interval is not None:
-            alpha, binding, by = None, None, "skipped: lifted needs every mode"
+            alpha, binding, by = None, None, f"skipped: {method} needs every mode"
         else:
-            run = certify.mode_certifier(A, B, tau, method, margin, cells=cells)
+            fam = families.make(method, A, B, tau, margin=margin, cells=cells)
 
-            def counted(lam, t, alpha_max=None):
+            def counted(res):
                 nonlocal failures
-                r = run(lam, t, alpha_max=alpha_max)
-                failures += r.solver_failures
-                return r
+                failures += res.solver_failures
 
-            alpha, binding = certify.network_max_alpha(counted, lams, ub, tol)
+            alpha, binding = certify.network_max_alpha(fam, lams, ub, tol, on_mode=counted)
             by = "modes"
         bound = float(min(ub))
         rows.append({"sweep": chunk["sweep"], "graph": spec, "family": graphs.family(spec),

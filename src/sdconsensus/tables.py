@@ -73,13 +73,70 @@ def _fmt(x):
     return str(x)
 
 
-def write_tables(frame: pd.DataFrame, stem) -> None:
-    """Write ``stem.csv``, ``stem.md`` and ``stem.tex`` atomically."""
+def write_tables(frame: pd.DataFrame, paths) -> None:
+    """Write one table as CSV, Markdown and LaTeX, atomically.
+
+    ``paths`` is a stem (``stem.csv``, ``stem.md``, ``stem.tex``) or the three paths,
+    in any order (the suffix picks the format).
+    """
     from .io import write_csv, write_text
 
-    write_csv(f"{stem}.csv", frame, float_format=f"%.{DIGITS}g")
-    write_text(f"{stem}.md", to_markdown(frame))
-    write_text(f"{stem}.tex", to_latex(frame))
+    if isinstance(paths, (str, bytes)) or not hasattr(paths, "__iter__"):
+        paths = [f"{paths}.{ext}" for ext in ("csv", "md", "tex")]
+    for p in map(str, paths):
+        if p.endswith(".csv"):
+            write_csv(p, frame, float_format=f"%.{DIGITS}g")
+        elif p.endswith(".md"):
+            write_text(p, to_markdown(frame))
+        elif p.endswith(".tex"):
+            write_text(p, to_latex(frame))
+        else:
+            raise ValueError(f"unknown table format: {p}")
+
+
+def summaries(cert_records, bound_records, soundness_tol):
+    """Network summaries with the bounds and the best certificate of every mode."""
+    from . import certify
+
+    return certify.best_over_methods(
+        certify.network_summary(certify.merge_bounds(cert_records, bound_records),
+                                soundness_tol))
+
+
+def check_expected(got: pd.DataFrame, exp: pd.DataFrame, atol, key=KEY):
+    """Compare a result table with stored expectations.
+
+    Every expected row (matched on ``key``) must be present; ``alpha`` and
+    ``upper_bound`` must agree within ``atol`` (both empty counts as agreement) and
+    ``sound`` exactly.
+
+    Returns
+    -------
+    (ok, lines) : bool, list of str
+    """
+    key = list(key)
+    merged = exp.merge(got, on=key, how="left", suffixes=("_expected", ""), indicator=True)
+    ok, lines = True, []
+    for d in merged.to_dict("records"):
+        name = " ".join(f"{k}={d[k]}" for k in key)
+        if d["_merge"] != "both":
+            ok = False
+            lines.append(f"MISSING {name}")
+            continue
+        bad = []
+        for col in ("alpha", "upper_bound"):
+            a, b = d[f"{col}_expected"], d[col]
+            if pd.isna(a) and pd.isna(b):
+                continue
+            if pd.isna(a) or pd.isna(b) or abs(a - b) > atol:
+                bad.append(f"{col} {b} (expected {a})")
+        if bool(d["sound_expected"]) != bool(d["sound"]):
+            bad.append(f"sound {d['sound']} (expected {d['sound_expected']})")
+        ok &= not bad
+        lines.append(("FAIL " if bad else "ok   ") + name
+                     + (": " + "; ".join(bad) if bad else
+                        f": alpha={d['alpha']} upper_bound={d['upper_bound']} sound={d['sound']}"))
+    return ok, lines
 
 
 def to_markdown(frame: pd.DataFrame) -> str:

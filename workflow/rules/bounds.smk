@@ -1,8 +1,12 @@
 rule bounds:
     input:
-        "results/graphs/{graph}.json",
+        graph_json="results/graphs/{graph}.json",
     output:
-        "results/bounds/{graph}/{variant}.csv",
+        table="results/bounds/{graph}/{variant}.csv",
+    log:
+        "logs/bounds/{graph}/{variant}.log",
+    conda:
+        "../envs/sdconsensus.yaml"
     params:
         kp=config["kp"],
         kd=config["kd"],
@@ -10,9 +14,5 @@ rule bounds:
         n_grid=config["bounds"]["n_grid"],
         sequence_length=config["bounds"]["sequence_length"],
         sequence_grid=config["bounds"]["sequence_grid"],
-    conda:
-        "../envs/sdconsensus.yaml"
-    log:
-        "logs/bounds/{graph}/{variant}.log",
     script:
         "../../scripts/bounds.py"

@@ -1,8 +1,15 @@
 rule certify:
     input:
-        "results/graphs/{graph}.json",
+        graph_json="results/graphs/{graph}.json",
     output:
-        "results/certificates/{graph}/{variant}_{method}.csv",
+        table="results/certificates/{graph}/{variant}_{method}.csv",
+    log:
+        "logs/certify/{graph}/{variant}_{method}.log",
+    conda:
+        "../envs/sdconsensus.yaml"
+    resources:
+        runtime=30,
+        mem_mb=1000,
     params:
         kp=config["kp"],
         kd=config["kd"],
@@ -11,12 +18,5 @@ rule certify:
         margin=config["certify"]["margin"],
         backend=config["certify"]["backend"],
         cells=config["certify"]["lifted_cells"],
-    resources:
-        runtime=30,
-        mem_mb=1000,
-    conda:
-        "../envs/sdconsensus.yaml"
-    log:
-        "logs/certify/{graph}/{variant}_{method}.log",
     script:
         "../../scripts/certify.py"

@@ -5,12 +5,12 @@ rule check:
         expected_certificates=config["check"]["expected_certificates"],
         expected_modes=config["check"]["expected_modes"],
     output:
-        "results/checks/bounds.txt",
-    params:
-        atol=config["check"]["atol"],
-    conda:
-        "../envs/sdconsensus.yaml"
+        report="results/checks/bounds.txt",
     log:
         "logs/check.log",
+    conda:
+        "../envs/sdconsensus.yaml"
+    params:
+        atol=config["check"]["atol"],
     script:
         "../../scripts/check.py"

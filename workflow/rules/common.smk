@@ -1,13 +1,20 @@
 # Helpers shared by the rules: the validated config, graph names, target lists.
+import os
 import shutil
 import sys
+
+# one BLAS thread per job: the jobs run in parallel and their matrices are tiny
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 from sdconsensus.config import ConfigError, load_schema, validate_config
 from sdconsensus import sweeps as sweeplib
 from sdconsensus.graphs import slug
 
 try:
-    config = validate_config(config, load_schema(workflow.source_path("../schemas/config.schema.yaml")))
+    config = validate_config(
+        config, load_schema(workflow.source_path("../schemas/config.schema.yaml"))
+    )
 except ConfigError as exc:
     sys.stderr.write(f"sdconsensus: {exc}\n")
     sys.exit(1)
@@ -35,14 +42,14 @@ wildcard_constraints:
 
 def reported(stem, caption, category):
     """``stem.pdf`` and ``stem.png``, the PNG declared for the Snakemake report."""
-    return [f"{stem}.pdf", report(f"{stem}.png", caption=f"../report/{caption}.rst",
-                                  category=category)]
+    png = report(f"{stem}.png", caption=f"../report/{caption}.rst", category=category)
+    return [f"{stem}.pdf", png]
 
 
 def reported_table(stem, caption, category):
     """``stem.{csv,md,tex}``, the CSV declared for the Snakemake report."""
-    return [report(f"{stem}.csv", caption=f"../report/{caption}.rst", category=category),
-            f"{stem}.md", f"{stem}.tex"]
+    csv = report(f"{stem}.csv", caption=f"../report/{caption}.rst", category=category)
+    return [csv, f"{stem}.md", f"{stem}.tex"]
 
 
 def graph_spec(wildcards):
@@ -56,8 +63,12 @@ def graph_sources(wildcards):
 
 
 def certificate_files(wildcards=None):
-    return expand("results/certificates/{graph}/{variant}_{method}.csv",
-                  graph=GRAPHS, variant=VARIANTS, method=METHODS)
+    return expand(
+        "results/certificates/{graph}/{variant}_{method}.csv",
+        graph=GRAPHS,
+        variant=VARIANTS,
+        method=METHODS,
+    )
 
 
 def bound_files(wildcards=None):
@@ -68,24 +79,66 @@ def curve_graph_json(wildcards):
     return f"results/graphs/{slug(config['curves']['graph'])}.json"
 
 
+def curve_title_lambda():
+    c = config["curves"]
+    return (
+        rf"Certified rate of one mode, $k_p = {c['kp']:g}$, $k_d = {c['kd']:g}$, "
+        rf"$\bar\tau = {c['tau_bar']:g}$ s"
+    )
+
+
+def curve_title_tau():
+    c = config["curves"]
+    return (
+        rf"Certified network rate, graph {c['graph']}, $k_p = {c['kp']:g}$, "
+        rf"$k_d = {c['kd']:g}$"
+    )
+
+
+def first_simulation(variant):
+    """The first simulated graph's run of ``variant`` (the consensus-value check)."""
+    return f"results/simulations/{SIM_GRAPHS[0]}/{variant}.npz" if SIM_GRAPHS else []
+
+
+#: figures and generated tables of the replication report
+REPORT_FIGURES = [
+    "alpha_vs_tau_bar",
+    "alpha_vs_lambda",
+    "fig1_paper",
+    "fig2_paper",
+    "fig3_paper",
+    "decay",
+    "beta",
+]
+REPORT_TABLES = ["certificates", "modes", "consensus", "claims"]
+
+
 def figure_files():
     out = expand("results/figures/graph_{graph}.{ext}", graph=GRAPHS, ext=FIG_EXT)
-    out += expand("results/figures/fig{n}_{graph}.{ext}", n=[1, 2, 3], graph=SIM_GRAPHS,
-                  ext=FIG_EXT)
+    out += expand(
+        "results/figures/fig{n}_{graph}.{ext}", n=[1, 2, 3], graph=SIM_GRAPHS, ext=FIG_EXT
+    )
     out += expand("results/figures/alpha_vs_{x}.{ext}", x=["lambda", "tau_bar"], ext=FIG_EXT)
     return out
 
 
 def sweep_chunk_files(wildcards):
-    return expand("results/sweeps/{sweep}/{chunk}.csv", sweep=wildcards.sweep,
-                  chunk=SWEEP_CHUNKS[wildcards.sweep])
+    return expand(
+        "results/sweeps/{sweep}/{chunk}.csv",
+        sweep=wildcards.sweep,
+        chunk=SWEEP_CHUNKS[wildcards.sweep],
+    )
 
 
 def sweep_outputs():
     out = expand("results/sweeps/{sweep}.csv", sweep=SWEEPS)
     for name, sw in SWEEPS.items():
-        out += expand("results/figures/sweep_{sweep}_{kind}.{ext}", sweep=name,
-                      kind=sweeplib.figure_kinds(sw), ext=FIG_EXT)
+        out += expand(
+            "results/figures/sweep_{sweep}_{kind}.{ext}",
+            sweep=name,
+            kind=sweeplib.figure_kinds(sw),
+            ext=FIG_EXT,
+        )
     return out
 
 
@@ -103,7 +156,9 @@ def evidence_figures():
 
 
 #: the report needs latexmk and the paper's example among the simulated graphs
-REPORT = "paper" in SIM_GRAPHS and "paper" in GRAPHS and {"printed", "derived", "lifted"} <= set(METHODS)
+REPORT = (
+    "paper" in SIM_GRAPHS and "paper" in GRAPHS and {"printed", "derived", "lifted"} <= set(METHODS)
+)
 HAVE_LATEXMK = shutil.which("latexmk") is not None
 
 
@@ -112,5 +167,4 @@ def report_targets():
 
 
 def all_targets():
-    return (table_files() + figure_files() + evidence_figures() + sweep_outputs()
-            + report_targets())
+    return table_files() + figure_files() + evidence_figures() + sweep_outputs() + report_targets()

@@ -6,12 +6,12 @@ rule state_figures:
         fig1=reported("results/figures/fig1_{graph}", "fig1", "Figures of the paper"),
         fig2=reported("results/figures/fig2_{graph}", "fig2", "Figures of the paper"),
         fig3=reported("results/figures/fig3_{graph}", "fig3", "Figures of the paper"),
+    log:
+        "logs/figures/{graph}.log",
+    conda:
+        "../envs/sdconsensus.yaml"
     params:
         spec=graph_spec,
         style=config["figures"],
-    conda:
-        "../envs/sdconsensus.yaml"
-    log:
-        "logs/figures/{graph}.log",
     script:
         "../../scripts/state_figures.py"

@@ -1,30 +1,33 @@
 rule graph:
     input:
-        graph_sources,
+        sources=graph_sources,
     output:
-        "results/graphs/{graph}.json",
-    params:
-        spec=graph_spec,
-    conda:
-        "../envs/sdconsensus.yaml"
+        graph_json="results/graphs/{graph}.json",
     log:
         "logs/graph/{graph}.log",
+    conda:
+        "../envs/sdconsensus.yaml"
+    params:
+        spec=graph_spec,
     script:
         "../../scripts/graph.py"
 
 
 rule graph_figure:
     input:
-        "results/graphs/{graph}.json",
+        graph_json="results/graphs/{graph}.json",
     output:
         pdf="results/figures/graph_{graph}.pdf",
-        png=report("results/figures/graph_{graph}.png", caption="../report/graph.rst",
-                   category="Graphs"),
-    params:
-        style=config["figures"],
-    conda:
-        "../envs/sdconsensus.yaml"
+        png=report(
+            "results/figures/graph_{graph}.png",
+            caption="../report/graph.rst",
+            category="Graphs",
+        ),
     log:
         "logs/graph/{graph}_figure.log",
+    conda:
+        "../envs/sdconsensus.yaml"
+    params:
+        style=config["figures"],
     script:
         "../../scripts/graph_figure.py"

@@ -1,18 +1,23 @@
 rule paper:
     input:
         tex="paper/replication.tex",
-        graph="results/graphs/paper.json",
-        tables=expand("results/tables/{name}.csv",
-                      name=["certificates", "modes", "decay", "consensus", "claims"]),
-        figures=expand("results/figures/{name}.pdf",
-                       name=["alpha_vs_tau_bar", "alpha_vs_lambda", "fig1_paper", "fig2_paper",
-                             "fig3_paper", "decay", "beta"]),
+        graph_json="results/graphs/paper.json",
+        certificates="results/tables/certificates.csv",
+        modes="results/tables/modes.csv",
+        decay="results/tables/decay.csv",
+        consensus="results/tables/consensus.csv",
+        claims="results/tables/claims.csv",
+        figures=expand("results/figures/{name}.pdf", name=REPORT_FIGURES),
     output:
-        report("results/paper/replication.pdf", caption="../report/paper.rst",
-               category="Report"),
-    conda:
-        "../envs/sdconsensus.yaml"
+        pdf=report(
+            "results/paper/replication.pdf", caption="../report/paper.rst", category="Report"
+        ),
+        macros="results/paper/macros.tex",
+        generated=expand("results/paper/{name}_report.tex", name=REPORT_TABLES),
     log:
         "logs/paper.log",
+        latex_log="logs/paper_latex.log",
+    conda:
+        "../envs/sdconsensus.yaml"
     script:
         "../../scripts/paper.py"

@@ -1,17 +1,17 @@
 rule simulate:
     input:
-        "results/graphs/{graph}.json",
+        graph_json="results/graphs/{graph}.json",
     output:
-        "results/simulations/{graph}/{variant}.npz",
-    params:
-        sim=config["simulation"],
-        seed=config["seed"],
+        npz="results/simulations/{graph}/{variant}.npz",
+    log:
+        "logs/simulate/{graph}/{variant}.log",
+    conda:
+        "../envs/sdconsensus.yaml"
     resources:
         runtime=10,
         mem_mb=2000,
-    conda:
-        "../envs/sdconsensus.yaml"
-    log:
-        "logs/simulate/{graph}/{variant}.log",
+    params:
+        sim=config["simulation"],
+        seed=config["seed"],
     script:
         "../../scripts/simulate.py"

@@ -3,13 +3,13 @@ rule tables:
         certificates=certificate_files,
         bounds=bound_files,
     output:
-        reported_table("results/tables/modes", "tables", "Certificates")
-        + reported_table("results/tables/certificates", "tables", "Certificates"),
-    params:
-        soundness_tol=config["bounds"]["soundness_tol"],
-    conda:
-        "../envs/sdconsensus.yaml"
+        modes=reported_table("results/tables/modes", "tables", "Certificates"),
+        network=reported_table("results/tables/certificates", "tables", "Certificates"),
     log:
         "logs/tables.log",
+    conda:
+        "../envs/sdconsensus.yaml"
+    params:
+        soundness_tol=config["bounds"]["soundness_tol"],
     script:
         "../../scripts/tables.py"

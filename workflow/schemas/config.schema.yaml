@@ -6,11 +6,28 @@ description: >
 type: object
 additionalProperties: false
 definitions:
-  positive_list:
+  positive_values:
     type: array
     minItems: 1
     uniqueItems: true
     items: {type: number, exclusiveMinimum: 0}
+  positive_range:
+    description: >
+      num values from start to stop (both included), evenly spaced (spacing linear) or
+      evenly spaced in log scale (spacing log); expanded to a list before any job runs.
+    type: object
+    additionalProperties: false
+    required: [start, stop, num]
+    properties:
+      start: {type: number, exclusiveMinimum: 0}
+      stop: {type: number, exclusiveMinimum: 0}
+      num: {type: integer, minimum: 1, maximum: 10000}
+      spacing: {enum: [linear, log], default: linear}
+  positive_list:
+    description: A list of values > 0, or a range {start, stop, num, spacing}.
+    oneOf:
+      - $ref: "#/definitions/positive_values"
+      - $ref: "#/definitions/positive_range"
 properties:
   seed:
     description: Root seed of every random draw (initial conditions, sampling sequences).
@@ -75,11 +92,13 @@ properties:
         enum: [clarabel, cvxpy]
         default: clarabel
       lifted_cells:
-        description: Uniform cells of width tau_bar/lifted_cells in the lifted certificate.
+        description: >
+          Uniform grid points h = tau_bar k/lifted_cells at which the lifted certificate's
+          search for P imposes its condition (the verification of P covers every h).
         type: integer
         minimum: 2
         maximum: 200
-        default: 24
+        default: 32
   bounds:
     type: object
     additionalProperties: false
@@ -112,8 +131,9 @@ properties:
   sweeps:
     description: >
       Named parameter sweeps. Each lists any of graphs, kp, kd, tau_bar, variants and
-      methods (omitted keys take the top-level values); every combination is certified,
-      in one job per (graph, variant, method, tau_bar, kp).
+      methods (omitted keys take the top-level values), and tol (the search tolerance
+      on alpha, default certify.tol); every combination is certified, in one job per
+      (graph, variant, method, tau_bar, kp).
     type: object
     default: {}
     propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
@@ -139,6 +159,11 @@ properties:
           minItems: 1
           uniqueItems: true
           items: {enum: [printed, derived, lifted]}
+        tol:
+          description: Search tolerance on alpha (1/s) of this sweep (default certify.tol).
+          type: number
+          exclusiveMinimum: 0
+          maximum: 0.01
   curves:
     description: Certified alpha against the mode eigenvalue and against tau_bar, for one graph and gains.
     type: object
@@ -161,11 +186,11 @@ properties:
         type: integer
         minimum: 2
         maximum: 400
-        default: 14
+        default: 81
       tau_bars:
         description: tau_bar values (s) of the alpha-versus-tau_bar curve.
         $ref: "#/definitions/positive_list"
-        default: [0.25, 0.5, 0.75, 1.0, 1.25, 1.5]
+        default: {start: 0.05, stop: 2.05, num: 41}
       tol:
         description: Bisection tolerance on alpha for the curves (1/s), coarser than certify.tol.
         type: number

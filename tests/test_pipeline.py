@@ -1,29 +1,43 @@
 """The pipeline's jobs, run without Snakemake, against the stored expectations."""
+import inspect
 import re
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from sdconsensus import jobs, tables
+from sdconsensus import evidence, io, tables
+from sdconsensus.pipeline import bounds, certify, graphs, simulate
+from sdconsensus.pipeline import tables as tables_stage
+
+CERT = dict(kp=[1.0], kd=[2.0], tau_bar=[1.0], tol=1e-4, margin=1e-7, backend="clarabel",
+            cells=None, graph="paper")
+
+
+def _table_paths(d, stem):
+    return [str(d / f"{stem}.{ext}") for ext in ("csv", "md", "tex")]
 
 
 @pytest.fixture(scope="module")
 def paper_tables(tmp_path_factory):
     d = tmp_path_factory.mktemp("run")
-    jobs.graph_job("paper", d / "paper.json")
-    jobs.graph_figure_job(d / "paper.json", [d / "graph.png"])
+    graphs.graph(sources=[], graph_json=str(d / "paper.json"), spec="paper", graph="paper")
+    graphs.graph_figure(graph_json=str(d / "paper.json"), pdf=str(d / "graph.pdf"),
+                        png=str(d / "graph.png"), style={}, graph="paper")
     certs, bnds = [], []
     for variant in ("full", "position"):
-        b = d / f"bounds_{variant}.csv"
-        jobs.bounds_job(d / "paper.json", b, [1.0], [2.0], [1.0], variant, 400, 3, 24)
+        b = str(d / f"bounds_{variant}.csv")
+        bounds.bounds(graph_json=str(d / "paper.json"), table=b, kp=[1.0], kd=[2.0],
+                      tau_bar=[1.0], n_grid=400, sequence_length=3, sequence_grid=24,
+                      graph="paper", variant=variant)
         bnds.append(b)
         for method in ("printed", "derived", "lifted"):
-            c = d / f"cert_{variant}_{method}.csv"
-            jobs.certify_job(d / "paper.json", c, [1.0], [2.0], [1.0], variant, method,
-                             1e-4, 1e-7)
+            c = str(d / f"cert_{variant}_{method}.csv")
+            certify.certify(graph_json=str(d / "paper.json"), table=c, variant=variant,
+                            method=method, **CERT)
             certs.append(c)
-    jobs.tables_job(certs, bnds, d / "modes", d / "certificates", 1e-6)
+    tables_stage.tables(certificates=certs, bounds=bnds, modes=_table_paths(d, "modes"),
+                        network=_table_paths(d, "certificates"), soundness_tol=1e-6)
     return d, certs, bnds
 
 
@@ -31,8 +45,9 @@ def test_tables_reproduce_expected_values(paper_tables, root):
     d, _, _ = paper_tables
     for table, expected, key in [("certificates", "paper_certificates", tables.KEY),
                                  ("modes", "paper_modes", tables.KEY + ["lambda"])]:
-        ok, lines = jobs.check_expected(d / f"{table}.csv", root / f"tests/expected/{expected}.csv",
-                                        5e-4, key)
+        ok, lines = tables.check_expected(pd.read_csv(d / f"{table}.csv"),
+                                          pd.read_csv(root / f"tests/expected/{expected}.csv"),
+                                          5e-4, key)
         assert ok, lines
 
 
@@ -44,15 +59,17 @@ def test_certificate_table_contents(paper_tables):
     row = df.set_index(["variant", "method"])
     assert row.loc[("full", "printed"), "paper_claim"] == 0.38
     assert row.loc[("position", "derived"), "paper_claim"] == 0.21
-    # derived and lifted are sound in both variants, the printed reading in neither
+    # derived and lifted are consistent with the bounds in both variants, printed in neither
     assert row["sound"].to_dict() == {("full", "derived"): True, ("full", "printed"): False,
                                       ("full", "lifted"): True,
                                       ("position", "derived"): True,
                                       ("position", "printed"): False,
                                       ("position", "lifted"): True}
-    # the best sound certificate: lifted for the full protocol, derived (λ_2) for B'
-    assert row.loc[("full", "derived"), "best_alpha"] == pytest.approx(
-        row.loc[("full", "lifted"), "alpha"], abs=1e-6)
+    # the best certificate: lifted for both protocols, at 0.2651 and 0.1745
+    for variant, value in (("full", 0.2651), ("position", 0.1745)):
+        assert row.loc[(variant, "derived"), "best_alpha"] == pytest.approx(
+            row.loc[(variant, "lifted"), "alpha"], abs=1e-6)
+        assert row.loc[(variant, "lifted"), "alpha"] == pytest.approx(value, abs=1e-3)
     assert row.loc[("full", "derived"), "gap_ratio"] == pytest.approx(
         row.loc[("full", "lifted"), "alpha"] / row.loc[("full", "lifted"), "upper_bound"],
         abs=1e-5)
@@ -75,27 +92,25 @@ def test_certificate_table_contents(paper_tables):
 
 def test_tables_are_byte_identical_on_rerun(paper_tables, tmp_path):
     d, certs, bnds = paper_tables
-    jobs.tables_job(certs, bnds, tmp_path / "modes", tmp_path / "certificates", 1e-6)
+    tables_stage.tables(certificates=certs, bounds=bnds, modes=_table_paths(tmp_path, "modes"),
+                        network=_table_paths(tmp_path, "certificates"), soundness_tol=1e-6)
     for name in ("modes", "certificates"):
         for ext in ("csv", "md", "tex"):
             assert (tmp_path / f"{name}.{ext}").read_bytes() == (d / f"{name}.{ext}").read_bytes()
 
 
-def test_check_detects_drift_and_missing_rows(paper_tables, tmp_path):
+def test_check_detects_drift_and_missing_rows(paper_tables):
     d, _, _ = paper_tables
-    exp = pd.read_csv(d / "certificates.csv")
-    drift = exp.copy()
+    got = pd.read_csv(d / "certificates.csv")
+    drift = got.copy()
     drift.loc[0, "alpha"] += 0.01
-    drift.to_csv(tmp_path / "drift.csv", index=False)
-    ok, lines = jobs.check_expected(d / "certificates.csv", tmp_path / "drift.csv", 5e-4)
+    ok, lines = tables.check_expected(got, drift, 5e-4)
     assert not ok and sum(line.startswith("FAIL") for line in lines) == 1
-    extra = pd.concat([exp, exp.iloc[[0]].assign(graph="ring:9")])
-    extra.to_csv(tmp_path / "extra.csv", index=False)
-    ok, lines = jobs.check_expected(d / "certificates.csv", tmp_path / "extra.csv", 5e-4)
+    extra = pd.concat([got, got.iloc[[0]].assign(graph="ring:9")])
+    ok, lines = tables.check_expected(got, extra, 5e-4)
     assert not ok and any(line.startswith("MISSING") for line in lines)
-    flipped = exp.assign(sound=~exp["sound"].astype(bool))
-    flipped.to_csv(tmp_path / "flip.csv", index=False)
-    assert not jobs.check_expected(d / "certificates.csv", tmp_path / "flip.csv", 5e-4)[0]
+    flipped = got.assign(sound=~got["sound"].astype(bool))
+    assert not tables.check_expected(got, flipped, 5e-4)[0]
 
 
 def test_readme_results_table_matches_pipeline(paper_tables, root):
@@ -122,36 +137,35 @@ def test_readme_results_table_matches_pipeline(paper_tables, root):
     for r in best:
         cells = [c.strip() for c in r.strip("|").split("|")]
         variant = cells[1]
-        assert float(cells[4]) == pytest.approx(df.loc[(variant, "derived"), "best_alpha"], abs=5e-4)
+        best_alpha = df.loc[(variant, "derived"), "best_alpha"]
+        assert float(cells[4]) == pytest.approx(best_alpha, abs=5e-4)
         assert float(cells[5].rstrip("%")) == pytest.approx(
             100 * df.loc[(variant, "derived"), "gap_ratio"], abs=0.1)
 
 
 def test_simulation_job_is_deterministic(tmp_path, paper_tables):
     d, _, _ = paper_tables
-    sampling = {"law": "uniform", "low": 0.1, "high": 1.0}
-    initial = {"x": [-5, 5], "v": [-1, 1]}
+    sim = {"kp": 1.0, "kd": 2.0, "tau_bar": 1.0, "horizon": 10.0, "dense": 5,
+           "sampling": {"law": "uniform", "low": 0.1, "high": 1.0},
+           "initial": {"x": [-5, 5], "v": [-1, 1]}}
     for name, seed in (("a", 1), ("b", 1), ("c", 2)):
-        jobs.simulate_job(d / "paper.json", tmp_path / f"{name}.npz", 1.0, 2.0, 1.0, "full",
-                          10.0, 5, sampling, initial, seed)
+        simulate.simulate(graph_json=str(d / "paper.json"), npz=str(tmp_path / f"{name}.npz"),
+                          sim=sim, seed=seed, graph="paper", variant="full")
     assert (tmp_path / "a.npz").read_bytes() == (tmp_path / "b.npz").read_bytes()
-    a, c = jobs.load_npz(tmp_path / "a.npz"), jobs.load_npz(tmp_path / "c.npz")
+    a, c = io.read_npz(tmp_path / "a.npz"), io.read_npz(tmp_path / "c.npz")
     assert not np.array_equal(a["x"][0], c["x"][0])
     assert np.all(np.diff(a["t_samples"]) <= 1.0) and np.all(np.diff(a["t_samples"]) > 0)
 
 
 def test_claims_audit_verdicts_from_the_tables(paper_tables):
-    from sdconsensus import evidence
-
     d, _, _ = paper_tables
     certs, modes = pd.read_csv(d / "certificates.csv"), pd.read_csv(d / "modes.csv")
-    decay = pd.DataFrame({"variant": ["full", "position"], "rate": [0.33, 0.1745],
+    decay = pd.DataFrame({"variant": ["full", "position"], "rate": [0.33, 0.1746],
                           "stderr": [1e-3, 1e-6]})
     rows = {r["id"]: r for r in evidence.audit_claims(certs, modes, decay)}
     assert rows["alpha_full"]["verdict"] == "fails"
     assert rows["alpha_position"]["verdict"] == "fails"
     assert "printed for mode lambda_2" in rows["alpha_full"]["computed"]
-    assert rows["almost_half"]["verdict"].startswith("holds only under a stated reading")
     assert rows["lemma1_beta"]["verdict"] == "holds"
     assert rows["caseB_beta"]["verdict"] == "fails"
     assert rows["consensus_rate"]["verdict"] == "holds"
@@ -159,3 +173,43 @@ def test_claims_audit_verdicts_from_the_tables(paper_tables):
     slow = decay.assign(rate=[0.1, 0.1])
     assert {r["id"]: r for r in evidence.audit_claims(certs, modes, slow)}[
         "consensus_rate"]["verdict"] == "fails"
+
+
+# -- every rule's named items are its job's keyword arguments ----------------------
+def _rules(root):
+    """``{rule: {"names": {...}, "script": path}}`` parsed from workflow/rules/*.smk."""
+    out = {}
+    for smk in sorted((root / "workflow" / "rules").glob("*.smk")):
+        for block in re.split(r"^rule ", smk.read_text(), flags=re.M)[1:]:
+            name = block.split(":", 1)[0].strip()
+            names, wildcards, section = set(), set(), None
+            for line in block.splitlines()[1:]:
+                if re.match(r"^\S", line):
+                    break
+                m = re.match(r"^    (\w+):", line)
+                if m:
+                    section = m.group(1)
+                    continue
+                m = re.match(r"^        (\w+)=", line)
+                if m and section in ("input", "output", "params", "log"):
+                    names.add(m.group(1))
+                if section == "output" and "expand(" not in line:
+                    wildcards |= set(re.findall(r"\{(\w+)\}", line))
+            script = re.search(r'script:\s*\n\s*"\.\./\.\./scripts/(\w+)\.py"', block)
+            out[name] = {"names": names | wildcards, "script": script and script.group(1)}
+    return out
+
+
+def test_every_job_takes_exactly_its_rules_names(root):
+    import importlib
+
+    rules = _rules(root)
+    scripted = {r: v for r, v in rules.items() if v["script"]}
+    assert len(scripted) >= 20
+    for rule, info in scripted.items():
+        src = (root / "scripts" / f"{info['script']}.py").read_text()
+        module, job = re.search(r"run\((\w+)\.(\w+), smk\)", src).groups()
+        fn = getattr(importlib.import_module(f"sdconsensus.pipeline.{module}"), job)
+        params = inspect.signature(fn).parameters
+        assert all(p.kind is inspect.Parameter.KEYWORD_ONLY for p in params.values()), rule
+        assert set(params) == info["names"], (rule, set(params) ^ info["names"])

@@ -1,0 +1,54 @@
+"""The certificate families by name: what ``methods:`` and ``--method`` select.
+
+Every family is a formulation on :mod:`sdconsensus.engine` with the same interface
+(``max_alpha(lam, tol, alpha_max)`` and ``feasible(lam, alpha)``), so the callers
+never branch on the method's name.  A family's ``valid`` says whether its certificate
+has a proof: the printed LMI has none (its sign does not follow from the paper's
+functional), so it is computed and judged against the bounds but never counted as a
+result.  ``supports_vertices`` says whether one certificate can cover an interval of λ
+(:mod:`sdconsensus.spectral`).
+"""
+
+from __future__ import annotations
+
+from .engine import DEFAULT_FALLBACK, DEFAULT_MARGIN
+from .lifted import DEFAULT_CELLS, LiftedFamily
+from .lmi import DerivedLMI, PrintedLMI
+
+FAMILIES = {"printed": PrintedLMI, "derived": DerivedLMI, "lifted": LiftedFamily}
+METHODS = tuple(FAMILIES)
+#: methods whose certificates are proofs (the others are computed and judged only)
+VALID_METHODS = tuple(name for name, cls in FAMILIES.items() if cls.valid)
+
+
+def is_valid(method: str) -> bool:
+    """Whether ``method`` certifies with a proof (see the module docstring)."""
+    return FAMILIES[method].valid
+
+
+def supports_vertices(method: str) -> bool:
+    """Whether one certificate of ``method`` can cover an interval of λ."""
+    return FAMILIES[method].supports_vertices
+
+
+def make(method, A, B, tau_bar, *, margin=DEFAULT_MARGIN, backend="clarabel",
+         fallback=DEFAULT_FALLBACK, cells=None):
+    """A compiled family for ``ẏ = A y + λ B y(t_k)`` with intervals in ``(0, τ̄]``.
+
+    Parameters
+    ----------
+    method : {"printed", "derived", "lifted"}
+    A, B : array_like, shape (m, m)
+    tau_bar : float
+        Maximal sampling interval (s).
+    margin, backend, fallback
+        The engine's strict-feasibility margin and solver protocol.
+    cells : int, optional
+        Grid of the lifted family's search (ignored by the others).
+    """
+    if method not in FAMILIES:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    cls = FAMILIES[method]
+    options = {"cells": cells or DEFAULT_CELLS}
+    kw = {k: v for k, v in options.items() if k in cls.OPTIONS}
+    return cls(A, B, tau_bar, margin=margin, backend=backend, fallback=fallback, **kw)

@@ -1,0 +1,22 @@
+"""Stage ``bounds``: exact upper bounds of every mode of one graph."""
+
+from __future__ import annotations
+
+import time
+
+from .. import certify, io
+from . import log
+
+
+def bounds(*, graph_json, table, kp, kd, tau_bar, n_grid, sequence_length, sequence_grid,
+           graph, variant):
+    import pandas as pd
+
+    g = io.read_json(graph_json)
+    start = time.perf_counter()
+    rows = certify.bound_modes_table(g["name"], g["eigenvalues"], kp, kd, tau_bar, variant,
+                                     n_grid=n_grid, sequence_length=sequence_length,
+                                     sequence_grid=sequence_grid)
+    io.write_csv(table, pd.DataFrame(rows))
+    log.info("%s: %d mode bounds (%s) in %.2f s", graph, len(rows), variant,
+             time.perf_counter() - start)

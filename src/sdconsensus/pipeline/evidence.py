@@ -1,0 +1,64 @@
+"""Stage ``evidence``: Monte Carlo decay, the consensus value, the claims audit."""
+
+from __future__ import annotations
+
+import time
+
+from .. import evidence as evidence_lib
+from .. import io, tables
+from . import log
+
+
+def decay(*, graph_json, table, kp, kd, tau_bar, low, high, runs, horizon, seed, graph,
+          variant):
+    import numpy as np
+    import pandas as pd
+
+    g = io.read_json(graph_json)
+    start = time.perf_counter()
+    rows = evidence_lib.monte_carlo(np.array(g["adjacency"], float), np.array(g["pi"]),
+                                    g["eigenvalues"], kp, kd, tau_bar, variant, runs, seed,
+                                    horizon, low, high)
+    df = pd.DataFrame(rows).assign(graph=g["name"], kp=kp, kd=kd, tau_bar=tau_bar,
+                                   variant=variant)
+    io.write_csv(table, df)
+    for law, grp in df.groupby("law"):
+        log.info("%s/%s %s: rates %.4f..%.4f over %d runs", graph, variant, law,
+                 grp["rate"].min(), grp["rate"].max(), len(grp))
+    log.info("%d runs in %.2f s", len(df), time.perf_counter() - start)
+
+
+def decay_table(*, decay, certificates, tables_out, figure, style):
+    import pandas as pd
+
+    from .. import figures
+
+    df = evidence_lib.decay_table([pd.read_csv(p, dtype={"sequence": str}) for p in decay])
+    tables.write_tables(df, tables_out)
+    figures.decay_figure(df, pd.read_csv(certificates), figure, style)
+    log.info("decay table: %d runs", len(df))
+
+
+def consensus_value(*, full, position, tables_out, figure, kp, kd, tau_bar, style):
+    import pandas as pd
+
+    from .. import figures
+
+    rows = evidence_lib.consensus_table({"full": io.read_npz(full),
+                                         "position": io.read_npz(position)}, kp, kd)
+    df = pd.DataFrame(rows)
+    tables.write_tables(df, tables_out)
+    log.info("consensus value: %s", df[["variant", "predicted_position", "simulated_position",
+                                        "position_error"]].to_dict("records"))
+    figures.beta_figure(kp, kd, tau_bar, figure, style)
+
+
+def claims(*, certificates, modes, decay, tables_out):
+    import pandas as pd
+
+    rows = evidence_lib.audit_claims(pd.read_csv(certificates), pd.read_csv(modes),
+                                     pd.read_csv(decay))
+    df = pd.DataFrame(rows, columns=["id", "claim", "computed", "how", "verdict"])
+    tables.write_tables(df, tables_out)
+    for r in rows:
+        log.info("%s: %s", r["id"], r["verdict"])
