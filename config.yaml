@@ -15,22 +15,31 @@ tau_bar: [1.0]
 
 # full: positions and velocities are sent (B); position: positions only (B').
 variants: [full, position]
-# printed: the LMI exactly as the paper prints it; derived: the LMI that follows from
-# the paper's Lyapunov-Krasovskii functional (they differ in one sign); lifted: a
-# quadratic function of the sampled state, sound on every interval in (0, tau_bar].
-methods: [printed, derived, lifted]
+# printed: the LMI exactly as the paper prints it (no proof: computed and judged, never a
+# result); derived: the LMI that follows from the paper's Lyapunov-Krasovskii functional
+# (they differ in one sign); lifted: a quadratic function of the sampled state; polar: a
+# non-quadratic function |y|^2 p(theta) of the sampled state. lifted and polar are found
+# by a solver and then verified, without one, on every admissible interval.
+methods: [printed, derived, lifted, polar]
+
+# Smallest admissible sampling interval (s): 0 admits any interval in (0, tau_bar].
+h_min: 0.0
 
 certify:
   tol: 1.0e-4        # bisection tolerance on alpha (1/s)
   margin: 1.0e-7     # minimum LMI margin that counts as strictly feasible
   backend: clarabel  # clarabel (native, compiled once) or cvxpy (DPP through cvxpy)
   lifted_cells: 32   # grid h = tau_bar k/32 of the lifted search for P (verified on every h)
+  polar_order: 8     # order K of the polar certificate's trigonometric polynomial
 
 bounds:
   n_grid: 400            # constant sampling intervals h in (0, tau_bar] tried
   soundness_tol: 1.0e-6  # a certificate above the exact bound by more is unsound
   sequence_length: 3     # periodic sampling sequences of up to 3 intervals searched
   sequence_grid: 24      # grid points per interval in that search
+  search_length: 8       # longer sequences mixing tau_bar-long intervals with bursts of
+  search_starts: 12      #   short ones: local search from 12 seeded starts per length
+  search_seed: 1
 
 # Named parameter sweeps: any of graphs, kp, kd, tau_bar, variants, methods (omitted keys
 # take the values above). One job per (graph, variant, method, tau_bar, kp); results in
@@ -61,6 +70,9 @@ curves:
   tau_bar: 1.0
   lambda_points: 81
   tau_bars: {start: 0.05, stop: 2.05, num: 41}
+  methods: [printed, derived, lifted]   # polar costs about 0.5 s a mode: add it if wanted
+  search_length: 6   # the curves' bounds: a shorter burst search (see bounds)
+  search_starts: 3
   tol: 1.0e-3        # search tolerance of the curves (figure resolution)
 
 # The paper does not state its initial conditions, sampling law or horizon; these are ours.

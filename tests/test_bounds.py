@@ -84,7 +84,8 @@ def test_sequence_bound_sharpens_constant_sampling():
     for lam in (0.62, -0.5, -0.9):
         s = sequence_bound(A, lam * B, 1.0)
         c = constant_sampling_bound(A, lam * B, 1.0)
-        assert s.upper_bound <= c.upper_bound
+        # the same constant interval, two evaluations (eigenvalues of Φ and of Φ − I)
+        assert s.upper_bound <= c.upper_bound + 1e-12
         assert all(0 < h <= 1.0 for h in s.sequence)
     s = sequence_bound(A, -0.5 * B, 1.0)
     const = constant_sampling_bound(A, -0.5 * B, 1.0).upper_bound
@@ -118,3 +119,66 @@ def test_no_sound_certificate_beats_the_worst_sequence():
             if lam == lams[0]:
                 printed = families.make("printed", A, B, 1.0).max_alpha(lam).alpha
                 assert printed > measured + 1e-2  # the printed reading is beaten
+
+
+def test_burst_sequence_is_slower_than_any_periodic_one_and_its_rate_is_exact():
+    """The full protocol's λ₂: τ̄-long intervals with a burst of short ones beat τ̄ alone."""
+    from sdconsensus import bounds
+    from sdconsensus.graphs import from_spec, spectrum
+
+    lam = spectrum(from_spec("paper").adjacency).eigenvalues[1]
+    A, B = system_matrices(1.0, 2.0, "full")
+    Bd = lam * B
+    b = bounds.mode_upper_bound(A, Bd, 1.0, **bounds.DEFAULT_SEARCH)
+    periodic = bounds.sequence_bound(A, Bd, 1.0).upper_bound
+    assert b["upper_bound"] < periodic - 0.03  # 0.2961 against 0.3370
+    seq = bounds.parse_sequence(b["worst_sequence"])
+    assert np.all((seq > 0) & (seq <= 1.0)) and seq.size > 100
+    # the stored text is the sequence: its rate, measured by iterating the maps, is the bound
+    maps = {h: bounds.interval_map(A, Bd, h) for h in np.unique(seq)}
+    y, logs = np.array([1.0, 1.0]), []
+    for _ in range(400):
+        for h in seq:
+            y = maps[h] @ y
+        n = np.linalg.norm(y)
+        logs.append(np.log(n))
+        y /= n
+    measured = -np.sum(logs[200:]) / (200 * seq.sum())
+    assert measured == pytest.approx(b["upper_bound"], abs=1e-6)
+
+
+def test_sequence_text_round_trip():
+    from sdconsensus import bounds
+
+    runs = ((1.0, 3), (0.001, 2941), (0.21875, 1), (1.0, 2))
+    text = bounds.format_sequence(runs)
+    assert text == "1*3;0.001*2941;0.21875;1*2"
+    assert bounds.parse_runs(text) == runs
+    assert bounds.parse_sequence(text).size == 2947
+    assert bounds.format_sequence([0.5, 0.5, 1.0]) == "0.5*2;1"
+
+
+def test_minimum_interval_restricts_every_bound():
+    from sdconsensus import bounds
+
+    A, B = system_matrices(1.0, 2.0, "full")
+    Bd = 0.6234898 * B
+    for h_min in (0.05, 0.3):
+        b = bounds.mode_upper_bound(A, Bd, 1.0, **dict(bounds.DEFAULT_SEARCH, h_min=h_min))
+        seq = bounds.parse_sequence(b["worst_sequence"])
+        assert seq.min() >= h_min - 1e-12 and seq.max() <= 1.0
+        assert bounds.constant_sampling_bound(A, Bd, 1.0, h_min=h_min).h >= h_min
+    free = bounds.mode_upper_bound(A, Bd, 1.0, **bounds.DEFAULT_SEARCH)["upper_bound"]
+    held = bounds.mode_upper_bound(A, Bd, 1.0, **dict(bounds.DEFAULT_SEARCH, h_min=0.3))
+    assert held["upper_bound"] >= free - 1e-9  # fewer admissible sequences: a larger bound
+
+
+def test_rate_of_very_short_intervals_is_accurate():
+    """−ln ρ(Φ(h))/h from Φ − I = Γ(h)A_cl: no round-off at h ≪ 1e-9."""
+    A, B = system_matrices(1.0, 2.0, "full")
+    Bd = 0.6234898 * B
+    ct = continuous_rate(A, Bd)
+    for h in (1e-30, 1e-12, 1e-9):
+        assert periodic_rate(A, Bd, h) == pytest.approx(ct, rel=1e-6)
+    assert constant_sampling_bound(A, Bd, 1e-9).upper_bound == pytest.approx(
+        periodic_rate(A, Bd, 1e-9), rel=1e-9)

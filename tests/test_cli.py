@@ -6,8 +6,8 @@ import pytest
 
 from sdconsensus.cli import main
 
-KEYS = {"graph", "kp", "kd", "tau_bar", "variant", "method", "alpha", "binding_lambda",
-        "upper_bound", "sound", "modes"}
+KEYS = {"graph", "kp", "kd", "tau_bar", "h_min", "variant", "method", "alpha",
+        "binding_lambda", "upper_bound", "valid", "consistent", "modes"}
 
 
 def test_certify_json_record(capsys):
@@ -16,10 +16,13 @@ def test_certify_json_record(capsys):
     recs = json.loads(capsys.readouterr().out)
     assert len(recs) == 1 and set(recs[0]) == KEYS
     r = recs[0]
-    assert r["alpha"] == pytest.approx(0.14177, abs=2e-4) and r["sound"] is True
+    assert r["alpha"] == pytest.approx(0.14177, abs=2e-4)
+    assert r["valid"] is True and r["consistent"] is True
+    # the same bound as the pipeline's tables: bursts of short intervals included
+    assert r["upper_bound"] == pytest.approx(0.2961, abs=5e-4)
     assert r["binding_lambda"] == pytest.approx(0.6234898, abs=1e-6)
     assert len(r["modes"]) == 5
-    assert set(r["modes"][0]) == {"lambda", "alpha", "upper_bound", "sound"}
+    assert set(r["modes"][0]) == {"lambda", "alpha", "upper_bound", "consistent"}
     assert r["upper_bound"] == pytest.approx(min(m["upper_bound"] for m in r["modes"]))
 
 
@@ -46,15 +49,17 @@ def test_bound_records(capsys):
     recs = json.loads(capsys.readouterr().out)
     assert [r["variant"] for r in recs] == ["full", "position"]
     full = recs[0]
-    assert set(full["modes"][0]) == {"lambda", "upper_bound", "h"}
-    assert full["upper_bound"] == pytest.approx(0.32182, abs=1e-4)
+    assert set(full["modes"][0]) == {"lambda", "upper_bound", "h", "worst_sequence"}
+    # the burst sequence of the full protocol's λ₂ (the pipeline's bound, not τ̄ alone)
+    assert full["upper_bound"] == pytest.approx(0.2961, abs=5e-4)
+    assert "*" in full["modes"][0]["worst_sequence"]
     assert recs[1]["upper_bound"] == pytest.approx(0.174546, abs=1e-5)
 
 
 def test_readable_table(capsys):
     assert main(["certify", "--graph", "paper", "--method", "printed,derived"]) == 0
     out = capsys.readouterr().out
-    assert "UNSOUND" in out and "printed" in out and "derived" in out
+    assert "ABOVE THE BOUND" in out and "(no proof)" in out and "derived" in out
 
 
 @pytest.mark.parametrize("args,needle", [

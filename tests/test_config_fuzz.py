@@ -127,5 +127,5 @@ def test_valid_edge_cases_run(args):
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     recs = json.loads(proc.stdout)
-    assert recs and all(r["sound"] for r in recs if r["method"] != "printed")
+    assert recs and all(r["consistent"] in (True, None) for r in recs if r["method"] != "printed")
     assert any(r["alpha"] is not None for r in recs)

@@ -40,7 +40,7 @@ def test_compiled_values_match_a_direct_assembly(method, rng):
     """The affine value map of the compiled pattern equals the data built at p."""
     A, B = system_matrices(1.0, 2.0, "full")
     fam = families.make(method, A, B, 1.0)
-    prog = fam.program
+    prog = fam.program_for(LAM2)
     for n_points in (1, 3) if fam.supports_vertices else (1,):
         pts = [rng.normal(size=prog.n_params) for _ in range(n_points)]
         dense, b, _ = prog.conic_data(pts)
@@ -94,7 +94,8 @@ def test_search_infeasible_at_zero_certifies_nothing():
 # -- solver faults, the same for every family -------------------------------------
 def _inject(fam, fault):
     """Make every Clarabel solve with α > 0.05 fail in one way."""
-    real = fam.program._solve_clarabel
+    prog = fam.program_for(LAM2)
+    real = prog._solve_clarabel
 
     def faulty(points, equilibrate=True):
         if points[0][0] <= 0.05:
@@ -108,7 +109,7 @@ def _inject(fam, fault):
             sol.x = -sol.x  # every matrix negated: fails any re-check
         return sol
 
-    fam.program._solve_clarabel = faulty
+    prog._solve_clarabel = faulty
     return fam
 
 
@@ -127,10 +128,10 @@ def test_solver_faults_are_not_certified(method, fault, unfaulted):
     assert res.solver_failures >= 3  # the probe and the steps above 0.05
     tested = max(a for a, _ in res.accepted)
     assert 0.05 - 1e-4 <= tested <= 0.05
-    # what is reported never exceeds what the unfaulted family certifies; the lifted
-    # family reports what its verification proves for the P found below 0.05
+    # what is reported never exceeds what the unfaulted family certifies; a family that
+    # verifies its candidates reports what the verification proves for one found below 0.05
     assert res.alpha <= unfaulted[method] + 1e-9
-    if method != "lifted":
+    if type(fam).finalize is engine.ConicFamily.finalize:
         assert res.alpha == tested
 
 

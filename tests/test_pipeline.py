@@ -11,7 +11,8 @@ from sdconsensus.pipeline import bounds, certify, graphs, simulate
 from sdconsensus.pipeline import tables as tables_stage
 
 CERT = dict(kp=[1.0], kd=[2.0], tau_bar=[1.0], tol=1e-4, margin=1e-7, backend="clarabel",
-            cells=None, graph="paper")
+            cells=None, order=None, h_min=0.0, graph="paper")
+METHODS = ("printed", "derived", "lifted", "polar")
 
 
 def _table_paths(d, stem):
@@ -29,15 +30,17 @@ def paper_tables(tmp_path_factory):
         b = str(d / f"bounds_{variant}.csv")
         bounds.bounds(graph_json=str(d / "paper.json"), table=b, kp=[1.0], kd=[2.0],
                       tau_bar=[1.0], n_grid=400, sequence_length=3, sequence_grid=24,
+                      search_length=8, search_starts=12, search_seed=1, h_min=0.0,
                       graph="paper", variant=variant)
         bnds.append(b)
-        for method in ("printed", "derived", "lifted"):
+        for method in METHODS:
             c = str(d / f"cert_{variant}_{method}.csv")
             certify.certify(graph_json=str(d / "paper.json"), table=c, variant=variant,
                             method=method, **CERT)
             certs.append(c)
     tables_stage.tables(certificates=certs, bounds=bnds, modes=_table_paths(d, "modes"),
-                        network=_table_paths(d, "certificates"), soundness_tol=1e-6)
+                        network=_table_paths(d, "certificates"),
+                        brackets=_table_paths(d, "brackets"), soundness_tol=1e-6)
     return d, certs, bnds
 
 
@@ -55,46 +58,80 @@ def test_certificate_table_contents(paper_tables):
     d, _, _ = paper_tables
     df = pd.read_csv(d / "certificates.csv")
     assert list(df.columns) == tables.CERT_COLUMNS
-    assert len(df) == 6
+    assert len(df) == 8
     row = df.set_index(["variant", "method"])
     assert row.loc[("full", "printed"), "paper_claim"] == 0.38
     assert row.loc[("position", "derived"), "paper_claim"] == 0.21
-    # derived and lifted are consistent with the bounds in both variants, printed in neither
-    assert row["sound"].to_dict() == {("full", "derived"): True, ("full", "printed"): False,
-                                      ("full", "lifted"): True,
-                                      ("position", "derived"): True,
-                                      ("position", "printed"): False,
-                                      ("position", "lifted"): True}
-    # the best certificate: lifted for both protocols, at 0.2651 and 0.1745
-    for variant, value in (("full", 0.2651), ("position", 0.1745)):
+    # valid: the method has a proof; consistent: within the bound. The printed LMI is
+    # neither here; every valid method is consistent
+    for (variant, method), r in row.iterrows():
+        assert bool(r["valid"]) == (method != "printed"), (variant, method)
+        assert bool(r["consistent"]) == (method != "printed"), (variant, method)
+    # the best valid certificate: polar for the full protocol, lifted for B'
+    best = {"full": ("polar", 0.2929), "position": ("lifted", 0.1745)}
+    for variant, (method, value) in best.items():
         assert row.loc[(variant, "derived"), "best_alpha"] == pytest.approx(
-            row.loc[(variant, "lifted"), "alpha"], abs=1e-6)
-        assert row.loc[(variant, "lifted"), "alpha"] == pytest.approx(value, abs=1e-3)
+            row.loc[(variant, method), "alpha"], abs=1e-6)
+        assert row.loc[(variant, method), "alpha"] == pytest.approx(value, abs=1e-3)
+        # within 5 % of the best upper bound (the target of the bracket)
+        assert row.loc[(variant, method), "alpha"] >= 0.95 * row.loc[(variant, method),
+                                                                     "upper_bound"]
     assert row.loc[("full", "derived"), "gap_ratio"] == pytest.approx(
-        row.loc[("full", "lifted"), "alpha"] / row.loc[("full", "lifted"), "upper_bound"],
+        row.loc[("full", "polar"), "alpha"] / row.loc[("full", "polar"), "upper_bound"],
         abs=1e-5)
     modes = pd.read_csv(d / "modes.csv")
-    assert list(modes.columns[:10]) == ["graph", "kp", "kd", "tau_bar", "variant", "method",
-                                        "lambda", "alpha", "upper_bound", "sound"]
-    assert len(modes) == 6 * 5
-    # per mode, the best sound certificate of any method, and never above the bound
-    sound = modes[modes["sound"]]
+    assert list(modes.columns[:11]) == ["graph", "kp", "kd", "tau_bar", "variant", "method",
+                                        "lambda", "alpha", "upper_bound", "valid",
+                                        "consistent"]
+    assert len(modes) == 8 * 5
+    # per mode, the best certificate of a valid method, never the printed one, never
+    # above the bound, and at least 95 % of it
+    ok = modes[modes["valid"] & (modes["consistent"] == True)]  # noqa: E712
     for _, grp in modes.groupby(["variant", "lambda"]):
-        best = sound.loc[grp.index.intersection(sound.index), "alpha"].max()
+        best_v = ok.loc[grp.index.intersection(ok.index), "alpha"].max()
         assert grp["best_alpha"].nunique() == 1
-        assert grp["best_alpha"].iloc[0] == pytest.approx(best, abs=1e-6)
+        assert grp["best_alpha"].iloc[0] == pytest.approx(best_v, abs=1e-6)
+        assert set(grp["best_method"]) <= {"derived", "lifted", "polar"}
         assert np.all(grp["best_alpha"] <= grp["upper_bound"] + 1e-6)
+        assert np.all(grp["best_alpha"] >= 0.95 * grp["upper_bound"])
     # network values are the minimum over modes
     for (v, m), grp in modes.groupby(["variant", "method"]):
         assert row.loc[(v, m), "alpha"] == pytest.approx(grp["alpha"].min(), abs=1e-6)
         assert row.loc[(v, m), "upper_bound"] == pytest.approx(grp["upper_bound"].min(), abs=1e-6)
 
 
+def test_bracket_table(paper_tables):
+    d, _, _ = paper_tables
+    br = pd.read_csv(d / "brackets.csv", dtype={"worst_sequence": str})
+    assert list(br.columns) == tables.BRACKET_COLUMNS
+    assert len(br) == 2 * (5 + 1)
+    certs = pd.read_csv(d / "certificates.csv").set_index(["variant", "method"])
+    net = br[br["scope"] == "network"].set_index("variant")
+    for variant in ("full", "position"):
+        r = net.loc[variant]
+        assert r["lower"] == pytest.approx(certs.loc[(variant, "derived"), "best_alpha"])
+        assert r["upper"] == pytest.approx(certs.loc[(variant, "derived"), "upper_bound"])
+        # the table rounds to 6 digits: the width agrees to that precision
+        assert r["width"] == pytest.approx((r["upper"] - r["lower"]) / r["upper"], abs=2e-5)
+        assert 0 <= r["width"] <= 0.05
+    # every mode's bracket: lower ≤ upper and the stored sequence attains the upper end
+    from sdconsensus import bounds as bounds_lib
+    from sdconsensus.modes import system_matrices
+
+    for r in br[br["scope"] == "mode"].to_dict("records"):
+        assert r["lower"] <= r["upper"] + 1e-9
+        A, B = system_matrices(1.0, 2.0, r["variant"])
+        rate = bounds_lib.sequence_rate(A, r["lambda"] * B,
+                                        bounds_lib.parse_runs(r["worst_sequence"]))
+        assert rate == pytest.approx(r["upper"], rel=5e-6)  # the table keeps 6 digits
+
+
 def test_tables_are_byte_identical_on_rerun(paper_tables, tmp_path):
     d, certs, bnds = paper_tables
     tables_stage.tables(certificates=certs, bounds=bnds, modes=_table_paths(tmp_path, "modes"),
-                        network=_table_paths(tmp_path, "certificates"), soundness_tol=1e-6)
-    for name in ("modes", "certificates"):
+                        network=_table_paths(tmp_path, "certificates"),
+                        brackets=_table_paths(tmp_path, "brackets"), soundness_tol=1e-6)
+    for name in ("modes", "certificates", "brackets"):
         for ext in ("csv", "md", "tex"):
             assert (tmp_path / f"{name}.{ext}").read_bytes() == (d / f"{name}.{ext}").read_bytes()
 
@@ -109,38 +146,43 @@ def test_check_detects_drift_and_missing_rows(paper_tables):
     extra = pd.concat([got, got.iloc[[0]].assign(graph="ring:9")])
     ok, lines = tables.check_expected(got, extra, 5e-4)
     assert not ok and any(line.startswith("MISSING") for line in lines)
-    flipped = got.assign(sound=~got["sound"].astype(bool))
+    flipped = got.assign(valid=~got["valid"].astype(bool))
     assert not tables.check_expected(got, flipped, 5e-4)[0]
 
 
 def test_readme_results_table_matches_pipeline(paper_tables, root):
-    """Every number in the README's results table is the pipeline's own."""
+    """Every number in the README's results and bracket tables is the pipeline's own."""
     d, _, _ = paper_tables
     text = (root / "README.md").read_text()
     block = text.split("<!-- results-table -->")[1]
     rows = [r for r in block.splitlines() if re.match(r"\|\s*(full|position)", r)]
-    assert len(rows) == 6
+    assert len(rows) == 8
     df = pd.read_csv(d / "certificates.csv").set_index(["variant", "method"])
     modes = pd.read_csv(d / "modes.csv")
+    yes = {"yes": True, "no": False}
     for r in rows:
         cells = [c.strip() for c in r.strip("|").split("|")]
         variant, method = cells[0], cells[1]
+        net = df.loc[(variant, method)]
         lam2 = modes[(modes.variant == variant) & (modes.method == method)].iloc[0]
-        assert float(cells[2]) == pytest.approx(lam2["alpha"], abs=5e-4)
-        assert float(cells[3]) == pytest.approx(lam2["upper_bound"], abs=5e-4)
-        assert float(cells[4]) == pytest.approx(df.loc[(variant, method), "alpha"], abs=5e-4)
-        assert float(cells[5]) == pytest.approx(df.loc[(variant, method), "upper_bound"], abs=5e-4)
-        assert cells[6] == ("yes" if df.loc[(variant, method), "sound"] else "no")
-        assert float(cells[7]) == df.loc[(variant, method), "paper_claim"]
-    best = [r for r in block.splitlines() if re.match(r"\|\s*best", r)]
-    assert len(best) == 2
-    for r in best:
+        assert yes[cells[2]] == bool(net["valid"])
+        assert float(cells[3]) == pytest.approx(lam2["alpha"], abs=5e-4)
+        assert float(cells[4]) == pytest.approx(lam2["upper_bound"], abs=5e-4)
+        assert float(cells[5]) == pytest.approx(net["alpha"], abs=5e-4)
+        assert float(cells[6]) == pytest.approx(net["upper_bound"], abs=5e-4)
+        assert yes[cells[7]] == bool(net["consistent"])
+        assert float(cells[8]) == net["paper_claim"]
+    br = pd.read_csv(d / "brackets.csv", dtype={"worst_sequence": str})
+    block = text.split("<!-- bracket-table -->")[1]
+    rows = [r for r in block.splitlines() if re.match(r"\|\s*(full|position)", r)]
+    assert len(rows) == 2
+    for r in rows:
         cells = [c.strip() for c in r.strip("|").split("|")]
-        variant = cells[1]
-        best_alpha = df.loc[(variant, "derived"), "best_alpha"]
-        assert float(cells[4]) == pytest.approx(best_alpha, abs=5e-4)
-        assert float(cells[5].rstrip("%")) == pytest.approx(
-            100 * df.loc[(variant, "derived"), "gap_ratio"], abs=0.1)
+        net = br[(br.variant == cells[0]) & (br.scope == "network")].iloc[0]
+        lo, hi = (float(x) for x in cells[1].strip("[]").split(","))
+        assert lo == pytest.approx(net["lower"], abs=5e-5)
+        assert hi == pytest.approx(net["upper"], abs=5e-5)
+        assert cells[3] == net["lower_method"]
 
 
 def test_simulation_job_is_deterministic(tmp_path, paper_tables):

@@ -36,7 +36,7 @@ def test_run_chunk_matches_direct_certification():
         cert = families.make("derived", A, B, 1.0)
         direct = min(cert.max_alpha(lam).alpha for lam in lams)
         assert r["alpha"] == pytest.approx(direct, abs=2e-4)
-        assert r["sound"] and r["certified_by"] == "modes" and r["modes"] == 5
+        assert r["consistent"] and r["valid"] and r["certified_by"] == "modes" and r["modes"] == 5
 
 
 def test_large_graph_uses_the_spectrum_enclosure():
@@ -48,7 +48,7 @@ def test_large_graph_uses_the_spectrum_enclosure():
     chunk = {"sweep": "s", "graph": spec, "variant": "full", "method": "derived",
              "tau_bar": 1.0, "kp": 1.0, "kd": [2.0]}
     row = sweeps.run_chunk(chunk)[0]
-    assert row["certified_by"] == "interval" and row["alpha"] > 0.1 and row["sound"]
+    assert row["certified_by"] == "interval" and row["alpha"] > 0.1 and row["consistent"]
 
 
 @pytest.mark.parametrize("spec,n", [("erdos_renyi:60:0.15:4", 60), ("geometric:80:0.25:1", 80),

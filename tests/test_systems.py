@@ -102,8 +102,10 @@ def test_cli_max_tau_bar_and_bound_system():
     rc, out, _ = _cli("bound-system", "--A", json.dumps(A.tolist()), "--Bd",
                       json.dumps(BD.tolist()), "--tau-bar", "1", "--json")
     rec = json.loads(out)
-    assert rc == 0 and rec["upper_bound"] <= rec["constant_sampling_bound"]
-    assert 0 < rec["h"] <= 1.0 and all(0 < h <= 1 for h in rec["worst_sequence"])
+    # the rate of the stored (12-digit) sequence: equal to the constant bound to round-off
+    assert rc == 0 and rec["upper_bound"] <= rec["constant_sampling_bound"] + 1e-9
+    seq = bounds.parse_sequence(rec["worst_sequence"])
+    assert 0 < rec["h"] <= 1.0 and all(0 < h <= 1 for h in seq)
 
 
 @pytest.mark.parametrize("args,needle", [

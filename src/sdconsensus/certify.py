@@ -50,7 +50,8 @@ def network_max_alpha(family, lambdas, upper_bounds, tol=1e-4, on_mode=None):
 
 
 def certify_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant, method,
-                        tol=1e-4, margin=DEFAULT_MARGIN, backend="clarabel", cells=None):
+                        tol=1e-4, margin=DEFAULT_MARGIN, backend="clarabel", cells=None,
+                        order=None, h_min=0.0, progress=None):
     """Maximal certified α for every distinct mode and every (k_p, k_d, τ̄).
 
     One problem is compiled per (k_p, k_d, τ̄) and method and re-solved for each
@@ -59,9 +60,10 @@ def certify_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant, method,
     Returns
     -------
     list of dict
-        Keys ``graph, kp, kd, tau_bar, variant, method, mode, lambda, multiplicity,
-        alpha, n_solves, solver_failures``; ``alpha`` is ``None`` when not even
-        α = 0 is certified.
+        Keys ``graph, kp, kd, tau_bar, h_min, variant, method, mode, lambda,
+        multiplicity, alpha, n_solves, solver_failures``; ``alpha`` is ``None`` when not
+        even α = 0 is certified.  ``progress`` (optional) is called with one line per
+        mode.
     """
     lams, mult = distinct_modes(eigenvalues)
     rows = []
@@ -69,13 +71,17 @@ def certify_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant, method,
     for n, (kp, kd, tau) in enumerate(combos, 1):
         start = time.perf_counter()
         A, B = system_matrices(kp, kd, variant)
-        family = families.make(method, A, B, tau, margin=margin, backend=backend, cells=cells)
+        family = families.make(method, A, B, tau, margin=margin, backend=backend, cells=cells,
+                               order=order, h_min=h_min)
         for i, (lam, mu) in enumerate(zip(lams, mult, strict=True)):
             res = family.max_alpha(lam, tol=tol)
             rows.append(dict(graph=graph, kp=float(kp), kd=float(kd), tau_bar=float(tau),
-                             variant=variant, method=method, mode=i, **{"lambda": lam},
-                             multiplicity=int(mu), alpha=res.alpha,
+                             h_min=float(h_min), variant=variant, method=method, mode=i,
+                             **{"lambda": lam}, multiplicity=int(mu), alpha=res.alpha,
                              n_solves=res.n_solves, solver_failures=res.solver_failures))
+            if progress:
+                progress(f"mode {i + 1}/{lams.size} lambda = {lam:+.4f}: alpha = {res.alpha}"
+                         f" ({res.n_solves} solves)")
         log.info("certified %d/%d: kp=%g kd=%g tau_bar=%g %s/%s, %d modes in %.2f s",
                  n, len(combos), kp, kd, tau, variant, method, len(lams),
                  time.perf_counter() - start)
@@ -83,18 +89,20 @@ def certify_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant, method,
 
 
 def bound_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant,
-                      n_grid=_bounds.DEFAULT_GRID, sequence_length=1, sequence_grid=24):
+                      n_grid=_bounds.DEFAULT_GRID, sequence_length=1, sequence_grid=24,
+                      search_length=0, search_starts=12, h_min=0.0, seed=0):
     """Exact upper bounds for every distinct mode and (k_p, k_d, τ̄).
 
-    ``constant_bound`` is the constant-sampling bound (attained at ``h``); with
-    ``sequence_length > 1`` periodic sequences of up to that many intervals are
-    searched too, and ``upper_bound`` is the smaller of the two, attained by
-    ``worst_sequence`` (interval lengths in s, ``;``-separated).
+    ``constant_bound`` is the constant-sampling bound (attained at ``h``); periodic
+    sequences of up to ``sequence_length`` intervals and, with ``search_length > 1``,
+    sequences of long intervals and bursts (:func:`bounds.burst_bound`) are searched
+    too; ``upper_bound`` is the smallest rate found, attained by ``worst_sequence``
+    (:func:`bounds.format_sequence`).
 
     Returns
     -------
     list of dict
-        Keys ``graph, kp, kd, tau_bar, variant, mode, lambda, upper_bound, h,
+        Keys ``graph, kp, kd, tau_bar, h_min, variant, mode, lambda, upper_bound, h,
         constant_bound, worst_sequence``.
     """
     lams, _ = distinct_modes(eigenvalues)
@@ -102,18 +110,25 @@ def bound_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant,
     for kp, kd, tau in itertools.product(kps, kds, tau_bars):
         A, B = system_matrices(kp, kd, variant)
         for i, lam in enumerate(lams):
-            b = _bounds.mode_upper_bound(A, lam * B, tau, n_grid, sequence_length, sequence_grid)
+            b = _bounds.mode_upper_bound(A, lam * B, tau, n_grid, sequence_length,
+                                         sequence_grid, search_length, search_starts,
+                                         h_min=h_min, seed=seed)
             rows.append(dict(graph=graph, kp=float(kp), kd=float(kd), tau_bar=float(tau),
-                             variant=variant, mode=i, **{"lambda": lam}, **b))
+                             h_min=float(h_min), variant=variant, mode=i, **{"lambda": lam},
+                             **b))
     return rows
 
 
-def is_sound(alpha, upper_bound, soundness_tol=DEFAULT_SOUNDNESS_TOL) -> bool:
-    """A certificate is sound unless it exceeds the exact bound by more than the tolerance.
+def is_consistent(alpha, upper_bound, soundness_tol=DEFAULT_SOUNDNESS_TOL):
+    """Whether a certified rate does not exceed the best upper bound (beyond the tolerance).
 
-    ``alpha = None`` claims nothing and is sound.
+    ``None`` when nothing was certified (there is no claim to judge).  Consistency is
+    not validity: a method without a proof (the printed LMI) can be consistent by luck,
+    and only a valid method's certificates are results (:func:`families.is_valid`).
     """
-    return alpha is None or alpha <= upper_bound + soundness_tol
+    if alpha is None:
+        return None
+    return bool(alpha <= upper_bound + soundness_tol)
 
 
 def network_summary(mode_rows, soundness_tol=DEFAULT_SOUNDNESS_TOL):
@@ -121,13 +136,14 @@ def network_summary(mode_rows, soundness_tol=DEFAULT_SOUNDNESS_TOL):
 
     The network α is the minimum over modes (``None`` if any mode is uncertified),
     the binding mode the one attaining it, the network bound the minimum of the
-    mode bounds, and the configuration is sound only if every mode is.
+    mode bounds.  ``valid`` says whether the method has a proof; ``consistent`` whether
+    every mode's certificate is within its bound (``None`` where nothing was certified).
 
     Returns
     -------
     list of dict
         Keys ``graph, kp, kd, tau_bar, variant, method, alpha, binding_lambda,
-        upper_bound, sound, modes`` (``modes``: the per-mode dicts, in order).
+        upper_bound, valid, consistent, modes`` (``modes``: the per-mode dicts, in order).
     """
     groups = {}
     for r in mode_rows:
@@ -136,40 +152,45 @@ def network_summary(mode_rows, soundness_tol=DEFAULT_SOUNDNESS_TOL):
     out = []
     for key, rows in groups.items():
         rows = sorted(rows, key=lambda r: r["mode"])
+        valid = families.is_valid(key[5])
         for r in rows:
-            r["sound"] = is_sound(r["alpha"], r["upper_bound"], soundness_tol)
+            r["valid"] = valid
+            r["consistent"] = is_consistent(r["alpha"], r["upper_bound"], soundness_tol)
         alphas = [r["alpha"] for r in rows]
         if not rows or any(a is None for a in alphas):
-            alpha, binding = None, None
+            alpha, binding, consistent = None, None, None
         else:
             j = int(np.argmin(alphas))
             alpha, binding = alphas[j], rows[j]["lambda"]
+            consistent = all(r["consistent"] for r in rows)
         ub = min(r["upper_bound"] for r in rows) if rows else None
         names = ("graph", "kp", "kd", "tau_bar", "variant", "method")
         out.append(dict(zip(names, key, strict=True),
-                        alpha=alpha, binding_lambda=binding, upper_bound=ub,
-                        sound=all(r["sound"] for r in rows),
+                        alpha=alpha, binding_lambda=binding, upper_bound=ub, valid=valid,
+                        consistent=consistent, h_min=float(rows[0].get("h_min") or 0.0),
                         solver_failures=int(sum(r.get("solver_failures") or 0 for r in rows)),
                         modes=rows))
     return out
 
 
 def best_over_methods(summaries):
-    """Annotate modes and configurations with the best sound certificate of any method.
+    """Annotate modes and configurations with the best valid certificate of any method.
 
-    Per mode: ``best_alpha`` (largest α among the methods whose certificate of that
-    mode is sound), ``best_method`` and ``gap_ratio = best_alpha / upper_bound``.
-    Per configuration: the minimum over modes of ``best_alpha`` (each mode may use
-    another method: the modes are certified independently), its ``gap_ratio``
-    against the network bound, and the worst sequence of the binding-bound mode.
-    The values are the same on the rows of every method of a configuration.
+    Per mode: ``best_alpha`` (largest α among the methods that are valid and whose
+    certificate of that mode is consistent with its bound), ``best_method`` and
+    ``gap_ratio = best_alpha / upper_bound``.  Per configuration: the minimum over modes
+    of ``best_alpha`` (each mode may use another method: the modes are certified
+    independently), its ``gap_ratio`` against the network bound, and the worst sequence
+    of the binding-bound mode.  The values are the same on the rows of every method of
+    a configuration.  A certificate of the printed LMI is never "best".
     """
     by_mode = {}
     for s in summaries:
         for r in s["modes"]:
             key = (s["graph"], s["kp"], s["kd"], s["tau_bar"], s["variant"], r["mode"])
             cur = by_mode.get(key)
-            if r["alpha"] is not None and r["sound"] and (cur is None or r["alpha"] > cur[0]):
+            if (r["alpha"] is not None and r["valid"] and r["consistent"]
+                    and (cur is None or r["alpha"] > cur[0])):
                 by_mode[key] = (r["alpha"], s["method"])
     for s in summaries:
         bests = []
@@ -183,7 +204,48 @@ def best_over_methods(summaries):
         s["gap_ratio"] = _ratio(s["best_alpha"], s["upper_bound"])
         worst = min(s["modes"], key=lambda r: r["upper_bound"]) if s["modes"] else {}
         s["worst_sequence"] = worst.get("worst_sequence")
+        s["bound_lambda"] = worst.get("lambda")
     return summaries
+
+
+def brackets(summaries):
+    """The true rate bracketed: per configuration and per mode, [best valid, best bound].
+
+    Returns
+    -------
+    list of dict with ``graph, kp, kd, tau_bar, h_min, variant, scope`` (``mode`` or
+    ``network``), ``lambda`` (the mode; for the network the mode whose bound binds),
+    ``lower`` and ``lower_method`` (the best valid certificate; for the network the
+    minimum over modes, and the method that certifies the binding mode), ``upper`` and
+    ``worst_sequence`` (the best upper bound and the sequence attaining it) and
+    ``width`` (``(upper − lower)/upper``).
+    """
+    seen, out = set(), []
+    for s in summaries:
+        key = (s["graph"], s["kp"], s["kd"], s["tau_bar"], s["variant"])
+        if key in seen:
+            continue
+        seen.add(key)
+        base = dict(zip(("graph", "kp", "kd", "tau_bar", "variant"), key, strict=True),
+                    h_min=s["h_min"])
+        for r in s["modes"]:
+            out.append(dict(base, scope="mode", **{"lambda": r["lambda"]}, lower=r["best_alpha"],
+                            lower_method=r["best_method"], upper=r["upper_bound"],
+                            worst_sequence=r.get("worst_sequence"),
+                            width=_width(r["best_alpha"], r["upper_bound"])))
+        binding = (min((r for r in s["modes"] if r["best_alpha"] is not None),
+                       key=lambda r: r["best_alpha"], default=None))
+        out.append(dict(base, scope="network", **{"lambda": s.get("bound_lambda")},
+                        lower=s["best_alpha"],
+                        lower_method=binding["best_method"] if binding and s["best_alpha"]
+                        is not None else None,
+                        upper=s["upper_bound"], worst_sequence=s.get("worst_sequence"),
+                        width=_width(s["best_alpha"], s["upper_bound"])))
+    return out
+
+
+def _width(lo, hi):
+    return None if lo is None or hi is None or not hi > 0 else (hi - lo) / hi
 
 
 def _ratio(a, b):
@@ -204,13 +266,14 @@ def merge_bounds(cert_rows, bound_rows):
             raise ValueError(f"mode {key}: eigenvalue differs between certificate "
                              f"({r['lambda']}) and bound ({b['lambda']})")
         merged.append(dict(r, **{k: v for k, v in b.items()
-                                 if k in ("upper_bound", "h", "constant_bound", "worst_sequence")}))
+                                 if k in ("upper_bound", "h", "constant_bound", "worst_sequence",
+                                          "h_min")}))
     return merged
 
 
 # -- any sampled-data system ẏ = A y + B_d y(t_k) ---------------------------------
 def system_max_alpha(A, Bd, tau_bar, method="derived", tol=1e-4, margin=DEFAULT_MARGIN,
-                     cells=None):
+                     cells=None, h_min=0.0):
     """Maximal certified decay rate (1/s) of a sampled-data system for intervals in (0, τ̄].
 
     Returns
@@ -218,7 +281,7 @@ def system_max_alpha(A, Bd, tau_bar, method="derived", tol=1e-4, margin=DEFAULT_
     ModeCertificate
         ``alpha`` is ``None`` if not even α = 0 is certified.
     """
-    fam = families.make(method, A, Bd, tau_bar, margin=margin, cells=cells)
+    fam = families.make(method, A, Bd, tau_bar, margin=margin, cells=cells, h_min=h_min)
     return fam.max_alpha(1.0, tol=tol)
 
 

@@ -121,6 +121,8 @@ def _system_options(p, with_method):
                    help="constant sampling intervals tried by the upper bound (default 400)")
     p.add_argument("--soundness-tol", type=float, default=certify.DEFAULT_SOUNDNESS_TOL,
                    help="allowed excess of a certificate over the exact bound (default 1e-6)")
+    p.add_argument("--h-min", type=float, default=0.0,
+                   help="smallest admissible sampling interval (s), default 0")
     p.add_argument("--json", action="store_true", help="print JSON records")
 
 
@@ -145,9 +147,11 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--alpha", type=float, default=0.0,
                        help="rate for --max-tau-bar (default 0)")
         if name == "certify-system":
-            q.add_argument("--method", choices=("printed", "derived", "lifted"), default="derived")
+            q.add_argument("--method", choices=families.METHODS, default="derived")
             q.add_argument("--tol", type=_positive_float(0.01), default=1e-4)
             q.add_argument("--cells", type=int, default=None, help="cells of the lifted method")
+        q.add_argument("--h-min", type=float, default=0.0,
+                       help="smallest admissible interval (s), default 0")
         q.add_argument("--json", action="store_true")
     ml = sub.add_parser("max-lambda2", help="largest λ_2 keeping rate α certified on [λ_min, λ_2]")
     ml.add_argument("--kp", type=_positive_float(), default=1.0)
@@ -172,11 +176,16 @@ def _load_graph(spec):
     return g, graphs.spectrum(g.adjacency).eigenvalues
 
 
+def _search(args):
+    """The bound search of the pipeline's defaults, with this command's grid and h_min."""
+    return dict(bounds.DEFAULT_SEARCH, n_grid=args.n_grid, h_min=args.h_min)
+
+
 def _bound_records(args, spec, eig):
     out = []
     for variant in args.variant:
         rows = certify.bound_modes_table(spec, eig, args.kp, args.kd, args.tau_bar, variant,
-                                         n_grid=args.n_grid)
+                                         **_search(args))
         out.extend(rows)
     return out
 
@@ -209,7 +218,8 @@ def cmd_bound(args):
         records.append(dict(graph=spec, kp=kp, kd=kd, tau_bar=tau, variant=variant,
                             upper_bound=min(r["upper_bound"] for r in grp),
                             modes=[{"lambda": r["lambda"], "upper_bound": r["upper_bound"],
-                                    "h": r["h"]} for r in grp]))
+                                    "h": r["h"], "worst_sequence": r["worst_sequence"]}
+                                   for r in grp]))
     return records
 
 
@@ -222,13 +232,14 @@ def cmd_certify(args):
     for variant, method in itertools.product(args.variant, args.method):
         rows += certify.certify_modes_table(spec, eig, args.kp, args.kd, args.tau_bar,
                                             variant, method, tol=args.tol,
-                                            margin=args.margin, backend=args.backend)
+                                            margin=args.margin, backend=args.backend,
+                                            h_min=args.h_min)
     summaries = certify.network_summary(certify.merge_bounds(rows, bnds), args.soundness_tol)
-    keys = ("graph", "kp", "kd", "tau_bar", "variant", "method", "alpha", "binding_lambda",
-            "upper_bound", "sound")
+    keys = ("graph", "kp", "kd", "tau_bar", "h_min", "variant", "method", "alpha",
+            "binding_lambda", "upper_bound", "valid", "consistent")
     return [dict({k: s[k] for k in keys},
                  modes=[{"lambda": m["lambda"], "alpha": m["alpha"],
-                         "upper_bound": m["upper_bound"], "sound": m["sound"]}
+                         "upper_bound": m["upper_bound"], "consistent": m["consistent"]}
                         for m in s["modes"]]) for s in summaries]
 
 
@@ -248,14 +259,15 @@ def cmd_certify_range(args):
                                                            args.variant, args.method):
         A, B = system_matrices(kp, kd, variant)
         res = max_alpha_interval(A, B, tau, a, b, method=method, tol=args.tol)
-        ub = [(lam, bounds.constant_sampling_bound(A, lam * B, tau, args.n_grid).upper_bound)
+        ub = [(lam, bounds.mode_upper_bound(A, lam * B, tau, **_search(args))["upper_bound"])
               for lam in grid[1:]]
         lam_b, bound = min(ub, key=lambda x: x[1])
-        out.append(dict(graph=spec, kp=kp, kd=kd, tau_bar=tau, variant=variant, method=method,
-                        alpha=res.alpha, binding_lambda=lam_b, upper_bound=bound,
-                        sound=certify.is_sound(res.alpha, bound, args.soundness_tol),
+        out.append(dict(graph=spec, kp=kp, kd=kd, tau_bar=tau, h_min=args.h_min,
+                        variant=variant, method=method, alpha=res.alpha, binding_lambda=lam_b,
+                        upper_bound=bound, valid=families.is_valid(method),
+                        consistent=certify.is_consistent(res.alpha, bound, args.soundness_tol),
                         modes=[{"lambda": [lo, hi], "alpha": res.alpha, "upper_bound": None,
-                                "sound": None} for lo, hi in res.pieces]))
+                                "consistent": None} for lo, hi in res.pieces]))
     return out
 
 
@@ -270,20 +282,24 @@ def cmd_system(args):
         if args.max_tau_bar:
             b = bounds.max_tau_bar_bound(A, Bd, args.alpha)
             return {"tau_bar": b.upper_bound, "alpha": args.alpha, "h": b.h}
-        seq = bounds.sequence_bound(A, Bd, args.tau_bar)
-        const = bounds.constant_sampling_bound(A, Bd, args.tau_bar)
-        return {"upper_bound": seq.upper_bound, "tau_bar": args.tau_bar, "h": const.h,
-                "constant_sampling_bound": const.upper_bound,
-                "worst_sequence": list(seq.sequence)}
+        b = bounds.mode_upper_bound(A, Bd, args.tau_bar,
+                                    **dict(bounds.DEFAULT_SEARCH, h_min=args.h_min))
+        return {"upper_bound": b["upper_bound"], "tau_bar": args.tau_bar, "h_min": args.h_min,
+                "h": b["h"], "constant_sampling_bound": b["constant_bound"],
+                "worst_sequence": b["worst_sequence"]}
     if args.cells is not None and args.cells < 1:
         raise UsageError("--cells must be at least 1")
     if args.max_tau_bar:
         tau = certify.system_max_tau_bar(A, Bd, args.method, args.alpha, cells=args.cells)
         return {"tau_bar": tau, "alpha": args.alpha, "method": args.method}
-    res = certify.system_max_alpha(A, Bd, args.tau_bar, args.method, tol=args.tol,
-                                   cells=args.cells)
-    return {"alpha": res.alpha, "method": args.method, "tau_bar": args.tau_bar,
-            "n_solves": res.n_solves, "solver_failures": res.solver_failures}
+    try:
+        res = certify.system_max_alpha(A, Bd, args.tau_bar, args.method, tol=args.tol,
+                                       cells=args.cells, h_min=args.h_min)
+    except ValueError as exc:  # e.g. the polar family on a system that is not 2x2
+        raise UsageError(str(exc)) from None
+    return {"alpha": res.alpha, "method": args.method, "valid": families.is_valid(args.method),
+            "tau_bar": args.tau_bar, "h_min": args.h_min, "n_solves": res.n_solves,
+            "solver_failures": res.solver_failures}
 
 
 def cmd_max_lambda2(args):
@@ -300,6 +316,10 @@ def cmd_max_lambda2(args):
             "max_lambda2": lam2}
 
 
+def _yes(flag):
+    return "-" if flag is None else ("yes" if flag else "NO")
+
+
 def _num(x, fmt="{:.6f}"):
     return "-" if x is None else fmt.format(x)
 
@@ -307,15 +327,16 @@ def _num(x, fmt="{:.6f}"):
 def _print_table(records, command):
     if command == "certify":
         print(f"{'graph':<12}{'kp':>7}{'kd':>7}{'tau_bar':>9}  {'variant':<9}{'method':<8}"
-              f"{'alpha':>10}{'bound':>10}{'binding λ':>11}  sound")
+              f"{'alpha':>10}{'bound':>10}{'binding λ':>11}  consistent")
         for r in records:
             print(f"{r['graph']:<12}{r['kp']:>7g}{r['kd']:>7g}{r['tau_bar']:>9g}  "
                   f"{r['variant']:<9}{r['method']:<8}{_num(r['alpha']):>10}"
                   f"{_num(r['upper_bound']):>10}{_num(r['binding_lambda'], '{:.4f}'):>11}  "
-                  f"{'yes' if r['sound'] else 'NO'}")
+                  f"{_yes(r['consistent'])}{'' if r['valid'] else ' (no proof)'}")
             for m in r["modes"]:
                 print(f"{'':>44}λ = {m['lambda']:+.4f}: alpha {_num(m['alpha']):>9}, "
-                      f"bound {_num(m['upper_bound'])}{'' if m['sound'] else '  UNSOUND'}")
+                      f"bound {_num(m['upper_bound'])}"
+                      f"{'  ABOVE THE BOUND' if m['consistent'] is False else ''}")
     else:
         print(f"{'graph':<12}{'kp':>7}{'kd':>7}{'tau_bar':>9}  {'variant':<9}{'bound':>10}")
         for r in records:

@@ -22,7 +22,7 @@ def lambda_grid(points, lo=-1.0, hi=0.95):
 
 
 def lambda_curve(kp, kd, tau_bar, variant, method, lambdas, tol=1e-3, margin=None,
-                 cells=None, progress=None):
+                 cells=None, order=None, h_min=0.0, progress=None):
     """Certified α of a single mode for each λ (one compiled family for all of them).
 
     Returns
@@ -31,7 +31,7 @@ def lambda_curve(kp, kd, tau_bar, variant, method, lambdas, tol=1e-3, margin=Non
     """
     A, B = system_matrices(kp, kd, variant)
     kw = {} if margin is None else {"margin": margin}
-    fam = families.make(method, A, B, tau_bar, cells=cells, **kw)
+    fam = families.make(method, A, B, tau_bar, cells=cells, order=order, h_min=h_min, **kw)
     rows = []
     for i, lam in enumerate(lambdas, 1):
         res = fam.max_alpha(float(lam), tol=tol)
@@ -43,7 +43,7 @@ def lambda_curve(kp, kd, tau_bar, variant, method, lambdas, tol=1e-3, margin=Non
 
 
 def tau_curve(eigenvalues, kp, kd, tau_bars, variant, method, tol=1e-3, margin=None,
-              cells=None, n_grid=bounds.DEFAULT_GRID, progress=None):
+              cells=None, order=None, h_min=0.0, n_grid=bounds.DEFAULT_GRID, progress=None):
     """Network α (minimum over the graph's modes) for each τ̄, with its binding mode.
 
     Returns
@@ -55,9 +55,9 @@ def tau_curve(eigenvalues, kp, kd, tau_bars, variant, method, tol=1e-3, margin=N
     kw = {} if margin is None else {"margin": margin}
     out = []
     for tau in sorted(tau_bars):
-        ub = [bounds.constant_sampling_bound(A, lam * B, tau, n_grid).upper_bound
+        ub = [bounds.constant_sampling_bound(A, lam * B, tau, n_grid, h_min=h_min).upper_bound
               for lam in lams]
-        fam = families.make(method, A, B, tau, cells=cells, **kw)
+        fam = families.make(method, A, B, tau, cells=cells, order=order, h_min=h_min, **kw)
         alpha, binding = certify.network_max_alpha(fam, lams, ub, tol)
         out.append({"variant": variant, "method": method, "tau_bar": float(tau),
                     "alpha": alpha, "binding_lambda": binding})
@@ -66,9 +66,9 @@ def tau_curve(eigenvalues, kp, kd, tau_bars, variant, method, tol=1e-3, margin=N
     return out
 
 
-def lambda_bounds(kp, kd, tau_bar, variant, lambdas, n_grid=bounds.DEFAULT_GRID,
-                  sequence_length=1, sequence_grid=24):
-    """Exact upper bound of each single mode λ (constant and periodic sampling).
+def lambda_bounds(kp, kd, tau_bar, variant, lambdas, **search):
+    """Best upper bound of each single mode λ (``search``: :func:`bounds.mode_upper_bound`'s
+    settings).
 
     Returns
     -------
@@ -77,17 +77,16 @@ def lambda_bounds(kp, kd, tau_bar, variant, lambdas, n_grid=bounds.DEFAULT_GRID,
     A, B = system_matrices(kp, kd, variant)
     rows = []
     for lam in sorted(float(x) for x in lambdas):
-        b = bounds.mode_upper_bound(A, lam * B, tau_bar, n_grid, sequence_length,
-                                    sequence_grid)
+        b = bounds.mode_upper_bound(A, lam * B, tau_bar, **search)
         rows.append({"variant": variant, "lambda": lam, "upper_bound": b["upper_bound"],
                      "constant_bound": b["constant_bound"],
                      "worst_sequence": b["worst_sequence"]})
     return rows
 
 
-def tau_bounds(eigenvalues, kp, kd, tau_bars, variant, n_grid=bounds.DEFAULT_GRID,
-               sequence_length=1, sequence_grid=24):
-    """Network bound (minimum over the graph's modes) for each τ̄.
+def tau_bounds(eigenvalues, kp, kd, tau_bars, variant, **search):
+    """Network bound (minimum over the graph's modes) for each τ̄ (``search``: the
+    settings of :func:`bounds.mode_upper_bound`).
 
     Returns
     -------
@@ -97,7 +96,7 @@ def tau_bounds(eigenvalues, kp, kd, tau_bars, variant, n_grid=bounds.DEFAULT_GRI
     A, B = system_matrices(kp, kd, variant)
     out = []
     for tau in sorted(tau_bars):
-        ub = min(bounds.mode_upper_bound(A, lam * B, tau, n_grid, sequence_length,
-                                         sequence_grid)["upper_bound"] for lam in lams)
+        ub = min(bounds.mode_upper_bound(A, lam * B, tau, **search)["upper_bound"]
+                 for lam in lams)
         out.append({"variant": variant, "tau_bar": float(tau), "upper_bound": ub})
     return out

@@ -192,19 +192,26 @@ class AffineConicProgram:
     Parameters
     ----------
     layout : Layout
-    blocks : callable ``(V, p) -> list of (k, n_j, n_j) arrays``
-        The family's matrices, each required ``⪰ t·scale_j·I``, for a batch ``V`` of
-        variables (from :meth:`Layout.unpack`) at parameters ``p`` (1-d array).  They
-        must be linear in the variables and affine in ``p``; this is checked once at
-        assembly on a random point.
+    blocks : callable ``(V, p) -> list of arrays``
+        The family's constraints for a batch ``V`` of variables (from
+        :meth:`Layout.unpack`) at parameters ``p`` (1-d array): a ``(k, n, n)`` stack is
+        a symmetric matrix required ``⪰ t·scale·I``, a ``(k, n)`` stack is ``n`` scalar
+        rows each required ``≥ t·scale`` (a linear programme's rows).  They must be
+        linear in the variables and affine in ``p``; this is checked once at assembly
+        on a random point.  Alternatively pass ``affine``.
     n_params : int
     normalisation : callable ``V -> (k,) array``
         Linear function of the variables fixed to 1.  As an equality (not ``≤ 1``) it
         keeps the optimal margin ``t*`` informative on both sides of the feasibility
-        boundary: ``t* < 0`` where the blocks cannot all be made positive definite,
-        so the search can interpolate across the boundary.
-    scales : sequence of float, optional
-        Margin scale per block (default 1).
+        boundary: ``t* < 0`` where the blocks cannot all be made positive definite.
+    scales : sequence, optional
+        Margin scale per block (a number, or one per row of a row block; default 1).
+    affine : list of dict, optional
+        The blocks given directly by their coefficients, each
+        ``{"kind": "psd" | "rows", "size": n, "C0": (rows, nvar + 1),
+        "Cp": {i: (rows, nvar + 1)}}`` with rows in Clarabel's triangular order for a
+        PSD block (last column the part that multiplies no variable); for a family
+        whose data are known in closed form, this skips evaluating ``blocks``.
     backend : {"clarabel", "cvxpy"}
     solver : str
         cvxpy solver of the ``cvxpy`` backend.
@@ -215,8 +222,9 @@ class AffineConicProgram:
         Clarabel's feasibility and gap tolerances.
     """
 
-    def __init__(self, layout, blocks, n_params, normalisation, scales=None,
-                 backend="clarabel", solver="CLARABEL", fallback=DEFAULT_FALLBACK, tol=1e-7):
+    def __init__(self, layout, blocks=None, n_params=0, normalisation=None, scales=None,
+                 backend="clarabel", solver="CLARABEL", fallback=DEFAULT_FALLBACK, tol=1e-7,
+                 affine=None):
         if backend not in ("clarabel", "cvxpy"):
             raise ValueError(f"backend must be 'clarabel' or 'cvxpy', got {backend!r}")
         self.layout = layout
@@ -225,141 +233,178 @@ class AffineConicProgram:
         self.solver = solver
         self.fallback = tuple(fallback or ())
         self.tol = tol
-        nvar = layout.size
-        self.nvar = nvar
-        # columns: the variables, then t; evaluate on the identity (one row per variable)
+        nvar = self.nvar = layout.size
         basis = layout.unpack(np.vstack([np.zeros(nvar), np.eye(nvar)]))
-
-        def rows_at(p):
-            mats = blocks(basis, np.asarray(p, float))
-            return [np.asarray(M) for M in mats]
-
-        base = rows_at(np.zeros(self.n_params))
-        self.sizes = [M.shape[-1] for M in base]
-        self.scales = np.ones(len(base)) if scales is None else np.asarray(scales, float)
-        if self.scales.size != len(base):
+        self.blocks = affine if affine is not None else self._from_callable(blocks, basis)
+        n = len(self.blocks)
+        if scales is None:
+            scales = [1.0] * n
+        if len(scales) != n:
             raise ValueError("one margin scale per block")
-        coef = [base] + [[M - M0 for M, M0 in zip(rows_at(e), base, strict=True)]
-                         for e in np.eye(self.n_params)]
-        # per block: svec rows of (constant, d/dp_1, …, d/dp_n), shape (n+1, rows, nvar+1),
-        # the last column the part that does not multiply a variable
-        self._block_coef = []
-        for j, k in enumerate(self.sizes):
-            ci, cj, w = svec_index(k)
-            M = np.stack([c[j] for c in coef])  # (n+1, nvar+1, k, k)
-            M = 0.5 * (M + np.swapaxes(M, -1, -2))
-            vals = M[..., ci, cj] * w  # (n+1, nvar+1, rows)
-            lin = vals[:, 1:] - vals[:, :1]
-            self._block_coef.append(np.swapaxes(np.concatenate([lin, vals[:, :1]], axis=1), 1, 2))
-        self._shared = [j for j, s in enumerate(self._block_coef)
-                        if not np.any(s[1:])]
-        self._varying = [j for j in range(len(self.sizes)) if j not in self._shared]
+        for blk, sc in zip(self.blocks, scales, strict=True):
+            blk["scale"] = sc
+            blk["rows"] = blk["C0"].shape[0]
+        self._shared = [j for j, b in enumerate(self.blocks) if not b["Cp"]]
+        self._varying = [j for j, b in enumerate(self.blocks) if b["Cp"]]
         norm = np.asarray(normalisation(basis), float)
         self._norm = np.concatenate([norm[1:] - norm[0], [0.0]])  # n(x) = 1 − n(0)
         self._norm_rhs = 1.0 - float(norm[0])
-        self._check_affine(blocks)
+        if affine is None:
+            self._check_affine(blocks)
         self._compiled = {}
         self._solvers = {}
         self._cvx = {}
+
+    def _from_callable(self, blocks, basis):
+        """Coefficients of each block from evaluations at p = 0 and the unit vectors."""
+
+        def rows(p):
+            out = []
+            for M in blocks(basis, np.asarray(p, float)):
+                M = np.asarray(M, float)
+                if M.ndim == 3:
+                    ci, cj, w = svec_index(M.shape[-1])
+                    vals = (0.5 * (M + np.swapaxes(M, 1, 2)))[:, ci, cj] * w
+                    kind, size = "psd", M.shape[-1]
+                else:
+                    vals, kind, size = M, "rows", M.shape[-1]
+                # (nvar + 1, rows) -> (rows, nvar + 1): variables' columns, then constant
+                out.append((kind, size, np.concatenate([vals[1:] - vals[:1], vals[:1]]).T))
+            return out
+
+        base = rows(np.zeros(self.n_params))
+        out = [{"kind": k, "size": s, "C0": C, "Cp": {}} for k, s, C in base]
+        for i, e in enumerate(np.eye(self.n_params)):
+            for blk, (_, _, C) in zip(out, rows(e), strict=True):
+                D = C - blk["C0"]
+                if np.any(D):
+                    blk["Cp"][i] = D
+        return out
 
     def _check_affine(self, blocks):
         """The blocks must be affine in p and linear in x: compare with the assembly."""
         rng = np.random.default_rng(0)
         x = rng.standard_normal(self.nvar)
         p = rng.standard_normal(self.n_params)
-        V = self.layout.unpack(x[None])
-        direct = [np.asarray(M)[0] for M in blocks(V, p)]
-        for j, M in enumerate(direct):
-            ci, cj, w = svec_index(self.sizes[j])
-            want = (0.5 * (M + M.T))[ci, cj] * w
-            got = self._block_rows(j, p) @ np.concatenate([x, [1.0]])
-            scale = 1.0 + np.abs(want).max()
-            if np.abs(got - want).max() > 1e-8 * scale:
-                raise ValueError(f"block {j} is not affine in the parameters or not linear "
+        direct = [np.asarray(M)[0] for M in blocks(self.layout.unpack(x[None]), p)]
+        for blk, M in zip(self.blocks, direct, strict=True):
+            if blk["kind"] == "psd":
+                ci, cj, w = svec_index(blk["size"])
+                want = (0.5 * (M + M.T))[ci, cj] * w
+            else:
+                want = M
+            got = self._block_rows(blk, p) @ np.concatenate([x, [1.0]])
+            if np.abs(got - want).max() > 1e-8 * (1.0 + np.abs(want).max()):
+                raise ValueError("a block is not affine in the parameters or not linear "
                                  "in the variables")
 
-    def _block_rows(self, j, p):
-        """svec rows of block j at p: (rows, nvar + 1), last column the constant."""
-        s = self._block_coef[j]
-        return s[0] + np.tensordot(p, s[1:], 1)
+    @staticmethod
+    def _block_rows(blk, p):
+        """Rows of a block at p: (rows, nvar + 1), last column the constant."""
+        G = blk["C0"].copy()
+        for i, C in blk["Cp"].items():
+            G += p[i] * C
+        return G
+
+    @staticmethod
+    def _t_column(blk):
+        """How the margin t enters a block's rows (−t·scale on a PSD block's diagonal)."""
+        if blk["kind"] == "psd":
+            ci, cj, _ = svec_index(blk["size"])
+            return np.where(ci == cj, 1.0, 0.0) * blk["scale"]
+        return np.broadcast_to(np.asarray(blk["scale"], float), (blk["rows"],)).copy()
+
+    @staticmethod
+    def _cone_kinds(blk):
+        return [blk["size"]] if blk["kind"] == "psd" else [1] * blk["rows"]
 
     # -- assembly ---------------------------------------------------------------
-    def _stack(self, points):
-        """Rows ``svec(M(x; p)) = G x + g`` of every block at every point, and cones."""
-        blocks, sizes, scales = [], [], []
-        for j in self._shared:
-            blocks.append(self._block_rows(j, points[0]))
-            sizes.append(self.sizes[j])
-            scales.append(self.scales[j])
-        for p in points:
-            for j in self._varying:
-                blocks.append(self._block_rows(j, p))
-                sizes.append(self.sizes[j])
-                scales.append(self.scales[j])
-        return blocks, sizes, scales
+    def _layout(self, n_points):
+        """Blocks in stacked order: the shared ones, then the varying ones per point."""
+        out = [(j, None) for j in self._shared]
+        for k in range(n_points):
+            out += [(j, k) for j in self._varying]
+        return out
 
     def conic_data(self, points):
-        """Clarabel data ``(A, b)`` and cone sizes for the margin problem at ``points``.
+        """Clarabel data ``(A, b)`` and cone kinds for the margin problem at ``points``.
 
-        Variables ``z = (x, t)``; each block gives ``s = b − A z ∈ PSD`` with
-        ``s = svec(M(x) − t·scale·I)``; then ``n(x) = 1`` and ``t ≤ 1``.
+        Variables ``z = (x, t)``; each block gives ``s = b − A z`` in its cone with
+        ``s = svec(M(x) − t·scale·I)`` (a PSD block) or ``s = rows(x) − t·scale`` (rows);
+        then ``n(x) = 1`` and ``t ≤ 1``.
         """
-        blocks, sizes, scales = self._stack(points)
-        rows_A, rows_b = [], []
-        for G, k, sc in zip(blocks, sizes, scales, strict=True):
-            ci, cj, w = svec_index(k)
-            tcol = np.where(ci == cj, sc, 0.0)  # −t·scale on the diagonal
-            Az = np.concatenate([-G[:, :-1], tcol[:, None]], axis=1)
-            rows_A.append(Az)
+        rows_A, rows_b, kinds = [], [], []
+        for j, k in self._layout(len(points)):
+            blk = self.blocks[j]
+            G = self._block_rows(blk, points[0] if k is None else points[k])
+            rows_A.append(np.concatenate([-G[:, :-1], self._t_column(blk)[:, None]], axis=1))
             rows_b.append(G[:, -1])
+            kinds += self._cone_kinds(blk)
         rows_A.append(np.concatenate([self._norm[:-1], [0.0]])[None])
         rows_b.append(np.array([self._norm_rhs]))
         rows_A.append(np.concatenate([np.zeros(self.nvar), [1.0]])[None])
         rows_b.append(np.array([1.0]))
-        return np.vstack(rows_A), np.concatenate(rows_b), sizes + [0, 1]
+        return np.vstack(rows_A), np.concatenate(rows_b), kinds + [0, 1]
 
     def compiled(self, n_points):
         """CSC pattern and affine value maps for ``n_points`` points.
 
         The data are affine in each point's ``p``: the nonzero values are
-        ``v_0 + Σ_k Σ_i p_{k,i} V_{k,i}`` and likewise the right-hand side, so a solve
-        computes one small tensor contraction.  An entry that vanishes at ``p = 0`` and
-        at every unit vector vanishes everywhere; the union of those supports is the
-        fixed structural pattern (Clarabel's data update needs one).
+        ``v_0 + Σ_k Σ_i p_{k,i} V_{k,i}`` and likewise the right-hand side, so a solve is
+        one sparse matrix-vector product away.  An entry that vanishes at ``p = 0`` and
+        for every parameter's coefficient vanishes everywhere; the union of those
+        supports is the fixed structural pattern (Clarabel's data update needs one).
         """
         if n_points in self._compiled:
             return self._compiled[n_points]
+        from scipy import sparse
+
         zero = [np.zeros(self.n_params)] * n_points
-        A0, b0, sizes = self.conic_data(zero)
-        # rows of each point's parameter-dependent blocks in the stacked layout
-        start = sum(self.sizes[j] * (self.sizes[j] + 1) // 2 for j in self._shared)
-        per_point = [self.sizes[j] * (self.sizes[j] + 1) // 2 for j in self._varying]
-        stride = sum(per_point)
-        dA = np.zeros((n_points, self.n_params) + A0.shape)
-        db = np.zeros((n_points, self.n_params, b0.size))
-        for k in range(n_points):
-            row = start + k * stride
-            for j, n in zip(self._varying, per_point, strict=True):
-                C = self._block_coef[j][1:]  # d(rows)/dp_i, (n_params, n, nvar + 1)
-                dA[k, :, row:row + n, :-1] = -C[:, :, :-1]
-                db[k, :, row:row + n] = C[:, :, -1]
-                row += n
-        mask = (A0 != 0) | np.any(dA != 0, axis=(0, 1))
+        A0, b0, kinds = self.conic_data(zero)
+        mask = A0 != 0
+        offsets, row = [], 0
+        for j, _ in self._layout(n_points):
+            blk = self.blocks[j]
+            offsets.append(row)
+            for C in blk["Cp"].values():
+                mask[row:row + blk["rows"], :-1] |= C[:, :-1] != 0
+            row += blk["rows"]
         cols, rows = np.nonzero(mask.T)  # column-major order = CSC order
         indptr = np.concatenate([[0], np.cumsum(mask.sum(axis=0))])
-        V = dA[:, :, rows, cols]
-        Bv = db
-        out = dict(rows=rows, cols=cols, indptr=indptr, shape=mask.shape, v0=A0[rows, cols], V=V,
-                   b0=b0, Bv=Bv, sizes=sizes)
+        position = np.full(mask.shape, -1)
+        position[rows, cols] = np.arange(rows.size)
+        vr, vc, vv, br, bc, bv = [], [], [], [], [], []
+        for (j, k), off in zip(self._layout(n_points), offsets, strict=True):
+            if k is None:
+                continue
+            for i, C in self.blocks[j]["Cp"].items():
+                rr, cc = np.nonzero(C[:, :-1])
+                vr.append(np.full(rr.size, k * self.n_params + i))
+                vc.append(position[off + rr, cc])
+                vv.append(-C[rr, cc])
+                nzb = np.flatnonzero(C[:, -1])
+                br.append(np.full(nzb.size, k * self.n_params + i))
+                bc.append(off + nzb)
+                bv.append(C[nzb, -1])
+        shape_v = (n_points * self.n_params, rows.size)
+        shape_b = (n_points * self.n_params, b0.size)
+
+        def mat(r, c, v, shape):
+            if not r:
+                return sparse.csr_matrix(shape)
+            return sparse.csr_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(c))),
+                                     shape=shape)
+
+        out = dict(rows=rows, cols=cols, indptr=indptr, shape=mask.shape, v0=A0[rows, cols],
+                   V=mat(vr, vc, vv, shape_v), b0=b0, Bv=mat(br, bc, bv, shape_b), kinds=kinds)
         self._compiled[n_points] = out
         return out
 
     def data(self, points):
         """Nonzero values of ``A`` (in the compiled pattern) and ``b`` at ``points``."""
         c = self.compiled(len(points))
-        P = np.asarray(points, float).reshape(len(points), self.n_params)
-        return (c["v0"] + np.einsum("ki,kin->n", P, c["V"]),
-                c["b0"] + np.einsum("ki,kin->n", P, c["Bv"]))
+        P = np.asarray(points, float).reshape(-1)
+        return c["v0"] + c["V"].T @ P, c["b0"] + c["Bv"].T @ P
 
     # -- solving ----------------------------------------------------------------
     def solve(self, points):
@@ -411,7 +456,7 @@ class AffineConicProgram:
             q[-1] = -1.0
             Amat = sparse.csc_matrix((vals, c["rows"], c["indptr"]), shape=c["shape"])
             solver = clarabel.DefaultSolver(sparse.csc_matrix((self.nvar + 1,) * 2), q, Amat, b,
-                                            _merge_cones(c["sizes"]), st)
+                                            _merge_cones(c["kinds"]), st)
             self._solvers[key] = solver
         else:
             solver.update(A=vals, b=b)
@@ -423,7 +468,7 @@ class AffineConicProgram:
         # sensitivity of the optimum: d(−t*)/dθ = yᵀ(dA/dθ z − db/dθ), y the duals
         y = np.asarray(sol.z)
         w = y[c["rows"]] * z[c["cols"]]
-        grad = np.einsum("kin,n->ki", c["Bv"], y) - np.einsum("kin,n->ki", c["V"], w)
+        grad = (c["Bv"] @ y - c["V"] @ w).reshape(len(points), self.n_params)
         return Solution("optimal", z[:-1], float(z[-1]), "clarabel", grad)
 
     def _solve_cvxpy(self, points, solver):
@@ -450,19 +495,17 @@ class AffineConicProgram:
         params = [cp.Parameter(self.n_params, name=f"p{i}") for i in range(n_points)]
         cons = []
 
-        def block_expr(j, par):
-            s = self._block_coef[j]
-            G0 = s[0]
+        def block_expr(blk, par):
+            G0 = blk["C0"]
             expr = G0[:, :-1] @ z[:-1] + G0[:, -1]
-            for i in range(self.n_params):
-                Gi = s[1 + i]
-                if np.any(Gi):
-                    expr = expr + par[i] * (Gi[:, :-1] @ z[:-1] + Gi[:, -1])
+            for i, C in blk["Cp"].items():
+                expr = expr + par[i] * (C[:, :-1] @ z[:-1] + C[:, -1])
             return expr
 
-        def psd(expr, k, scale):
-            if k == 1:
-                return expr - scale * z[-1] >= 0
+        def constraint(blk, expr):
+            if blk["kind"] == "rows":
+                return expr - self._t_column(blk) * z[-1] >= 0
+            k = blk["size"]
             ci, cj, w = svec_index(k)
             U = np.zeros((k * k, ci.size))
             for r, (a, b, ww) in enumerate(zip(ci, cj, w, strict=True)):
@@ -470,13 +513,11 @@ class AffineConicProgram:
                 U[b * k + a, r] = 1.0 / ww
             M = cp.reshape(U @ expr, (k, k), order="C")
             M = 0.5 * (M + M.T)
-            return M - scale * z[-1] * np.eye(k) >> 0
+            return M - blk["scale"] * z[-1] * np.eye(k) >> 0
 
-        for j in self._shared:
-            cons.append(psd(block_expr(j, params[0]), self.sizes[j], self.scales[j]))
-        for par in params:
-            for j in self._varying:
-                cons.append(psd(block_expr(j, par), self.sizes[j], self.scales[j]))
+        for j, k in self._layout(n_points):
+            blk = self.blocks[j]
+            cons.append(constraint(blk, block_expr(blk, params[0] if k is None else params[k])))
         cons += [self._norm[:-1] @ z[:-1] == self._norm_rhs, z[-1] <= 1]
         prob = cp.Problem(cp.Maximize(z[-1]), cons)
         return prob, params, z
@@ -660,13 +701,17 @@ class ConicFamily:
         afterwards replaces ``alpha`` and ``certificate`` here)."""
         return result
 
+    def program_for(self, lam):
+        """The compiled programme that certifies mode ``lam`` (one for all, by default)."""
+        return self.program
+
     # the common part ------------------------------------------------------------
     def test(self, lam, alpha) -> Test:
         """One feasibility test at ``(λ, α)``: solve, then re-check what came back."""
         pts = self.points(lam, alpha)
         if pts is None:  # α outside what the formulation can express
             return Test(None, None, False)
-        sol = self.program.solve(pts)
+        sol = self.program_for(lam).solve(pts)
         if sol.x is None:
             return Test(None, None, True)
         if not sol.t > self.margin:

@@ -44,27 +44,52 @@ def fit_decay(t, norms, skip=0.2, floor=1e-11):
             "t_end": float(t[sel[-1]]), "points": int(sel.size)}
 
 
-def worst_network_sequence(eigenvalues, kp, kd, tau_bar, variant, max_len=3, n_grid=24):
-    """The periodic sequence with the smallest exact rate over the graph's modes."""
+def worst_network_sequence(eigenvalues, kp, kd, tau_bar, variant, bounds=None):
+    """The admissible sequence with the smallest exact rate found over the graph's modes.
+
+    ``bounds`` holds the keyword arguments of :func:`bounds.mode_upper_bound` (the
+    pipeline's ``bounds:`` settings and ``h_min``).
+
+    Returns
+    -------
+    (rate, sequence text, lambda)
+    """
     from .modes import distinct_modes
 
     A, B = system_matrices(kp, kd, variant)
     lams, _ = distinct_modes(eigenvalues)
+    kw = dict(sequence_length=3, search_length=8) if bounds is None else dict(bounds)
     best = None
     for lam in lams:
-        sb = _bounds.sequence_bound(A, lam * B, tau_bar, max_len, n_grid)
-        if best is None or sb.upper_bound < best[0]:
-            best = (sb.upper_bound, sb.sequence, float(lam))
+        b = _bounds.mode_upper_bound(A, lam * B, tau_bar, **kw)
+        if best is None or b["upper_bound"] < best[0]:
+            best = (b["upper_bound"], b["worst_sequence"], float(lam))
     return best
 
 
+def stored_worst_sequence(bounds_table, kp, kd, tau_bar):
+    """``(rate, sequence text)`` of the slowest stored sequence for these gains, or None.
+
+    ``bounds_table`` is a per-mode bounds table (``results/bounds/…``); the Monte Carlo
+    replays what the bounds found rather than searching again.
+    """
+    b = bounds_table[(bounds_table["kp"] == kp) & (bounds_table["kd"] == kd)
+                     & (bounds_table["tau_bar"] == tau_bar)]
+    if b.empty:
+        return None
+    r = b.loc[b["upper_bound"].idxmin()]
+    return float(r["upper_bound"]), str(r["worst_sequence"])
+
+
 def monte_carlo(adj, pi, eigenvalues, kp, kd, tau_bar, variant, runs, seed, horizon,
-                low, high, skip=0.2):
+                low, high, skip=0.2, bounds=None, worst=None):
     """Empirical decay rates of the disagreement under three sampling laws.
 
     ``uniform``: intervals i.i.d. on ``[low, high]``; ``periodic``: every interval
-    ``τ̄``; ``worst``: the periodic sequence with the smallest exact rate found by the
-    bounds.  Each run draws its own initial conditions (and, for ``uniform``, its
+    ``τ̄``; ``worst``: the admissible sequence with the smallest exact rate found by the
+    bounds (``worst = (rate, sequence text)``, or else :func:`worst_network_sequence`
+    with the search settings ``bounds``; long intervals and bursts of short ones),
+    repeated.  Each run draws its own initial conditions (and, for ``uniform``, its
     intervals) from ``numpy.random.default_rng([seed, run])``.
 
     Returns
@@ -72,8 +97,10 @@ def monte_carlo(adj, pi, eigenvalues, kp, kd, tau_bar, variant, runs, seed, hori
     list of dict (one per run and law) with the fit of :func:`fit_decay` on
     ``‖x − 1πᵀx‖ + ‖v − 1πᵀv‖`` at the sampling instants.
     """
-    worst_rate, worst_seq, worst_lam = worst_network_sequence(eigenvalues, kp, kd, tau_bar,
-                                                              variant)
+    if worst is None:
+        worst = worst_network_sequence(eigenvalues, kp, kd, tau_bar, variant, bounds)[:2]
+    worst_rate, worst_text = worst
+    worst_seq = _bounds.parse_sequence(worst_text)
     rows = []
     n = len(pi)
     for run in range(runs):
@@ -85,16 +112,19 @@ def monte_carlo(adj, pi, eigenvalues, kp, kd, tau_bar, variant, runs, seed, hori
             elif law == "periodic":
                 h = sampling_intervals(rng, tau_bar, horizon, "periodic", high=tau_bar)
             else:
-                reps = int(np.ceil(horizon / sum(worst_seq)))
+                reps = int(np.ceil(horizon / worst_seq.sum()))
                 h = np.tile(worst_seq, reps)
             sim = simulate(adj, kp, kd, variant, x0, v0, h, dense=1)
             d = (np.linalg.norm(disagreement(sim.x, pi), axis=1)
                  + np.linalg.norm(disagreement(sim.v, pi), axis=1))
-            fit = fit_decay(sim.t, d, skip=skip)
+            # a burst packs thousands of instants into a short time: fit on points spread
+            # evenly in time (at most 4000), not in index
+            grid = np.linspace(sim.t[0], sim.t[-1], min(sim.t.size, 4000))
+            keep = np.unique(np.minimum(np.searchsorted(sim.t, grid), sim.t.size - 1))
+            fit = fit_decay(sim.t[keep], d[keep], skip=skip)
             rows.append(dict(law=law, run=run, intervals=int(h.size),
-                             sequence=";".join(f"{x:.6g}" for x in worst_seq) if law == "worst"
-                             else "", exact_rate=worst_rate if law == "worst" else np.nan,
-                             **fit))
+                             sequence=worst_text if law == "worst" else "",
+                             exact_rate=worst_rate if law == "worst" else np.nan, **fit))
     return rows
 
 

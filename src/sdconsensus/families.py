@@ -14,8 +14,10 @@ from __future__ import annotations
 from .engine import DEFAULT_FALLBACK, DEFAULT_MARGIN
 from .lifted import DEFAULT_CELLS, LiftedFamily
 from .lmi import DerivedLMI, PrintedLMI
+from .polar import DEFAULT_ORDER, PolarFamily
 
-FAMILIES = {"printed": PrintedLMI, "derived": DerivedLMI, "lifted": LiftedFamily}
+FAMILIES = {"printed": PrintedLMI, "derived": DerivedLMI, "lifted": LiftedFamily,
+            "polar": PolarFamily}
 METHODS = tuple(FAMILIES)
 #: methods whose certificates are proofs (the others are computed and judged only)
 VALID_METHODS = tuple(name for name, cls in FAMILIES.items() if cls.valid)
@@ -32,7 +34,7 @@ def supports_vertices(method: str) -> bool:
 
 
 def make(method, A, B, tau_bar, *, margin=DEFAULT_MARGIN, backend="clarabel",
-         fallback=DEFAULT_FALLBACK, cells=None):
+         fallback=DEFAULT_FALLBACK, cells=None, order=None, h_min=0.0):
     """A compiled family for ``ẏ = A y + λ B y(t_k)`` with intervals in ``(0, τ̄]``.
 
     Parameters
@@ -45,10 +47,17 @@ def make(method, A, B, tau_bar, *, margin=DEFAULT_MARGIN, backend="clarabel",
         The engine's strict-feasibility margin and solver protocol.
     cells : int, optional
         Grid of the lifted family's search (ignored by the others).
+    order : int, optional
+        Order of the polar family's trigonometric polynomial (ignored by the others).
+    h_min : float
+        Smallest admissible interval (s).  The lifted and polar families prove their
+        condition on ``[h_min, τ̄]`` only; the LMI families' argument covers every
+        interval in ``(0, τ̄]``, which includes ``[h_min, τ̄]``, so they ignore it.
     """
     if method not in FAMILIES:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     cls = FAMILIES[method]
-    options = {"cells": cells or DEFAULT_CELLS}
+    options = {"cells": cells or DEFAULT_CELLS, "order": order or DEFAULT_ORDER,
+               "h_min": float(h_min)}
     kw = {k: v for k, v in options.items() if k in cls.OPTIONS}
     return cls(A, B, tau_bar, margin=margin, backend=backend, fallback=fallback, **kw)

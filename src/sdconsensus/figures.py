@@ -47,10 +47,17 @@ def _agent_colors(n):
 
 
 def _legend(fig, ax, n):
-    """One legend for both panels, below them, so that it never hides a curve."""
+    """One legend for all panels, below them, so that it never hides a curve.
+
+    Entries are gathered from every panel (a marker drawn in one panel only still gets
+    its entry), each label once.
+    """
     if n <= 12:
-        handles, labels = ax.get_legend_handles_labels()
-        fig.legend(handles, labels, ncol=min(len(labels), 7), fontsize="small",
+        seen = {}
+        for a in fig.axes:
+            for h, lab in zip(*a.get_legend_handles_labels(), strict=True):
+                seen.setdefault(lab, h)
+        fig.legend(list(seen.values()), list(seen), ncol=min(len(seen), 3), fontsize="small",
                    loc="outside lower center", frameon=False)
 
 
@@ -118,7 +125,8 @@ def graph_figure(adjacency, title, paths, seed=0, style=None):
 
 _METHOD_STYLE = {"printed": dict(color="tab:red", ls="--", marker="v"),
                  "derived": dict(color="tab:blue", ls="-", marker="o"),
-                 "lifted": dict(color="tab:green", ls="-", marker="s")}
+                 "lifted": dict(color="tab:green", ls="-", marker="s"),
+                 "polar": dict(color="tab:purple", ls="-", marker="D")}
 
 
 def curve_figure(certs, bounds, x, xlabel, title, paths, style=None):
@@ -137,7 +145,7 @@ def curve_figure(certs, bounds, x, xlabel, title, paths, style=None):
                              figsize=(s["width"], s["height"]), layout="constrained")
     for ax, variant in zip(axes[:, 0], variants, strict=True):
         b = bounds[bounds["variant"] == variant].sort_values(x)
-        ax.plot(b[x], b["upper_bound"], color="k", lw=1.4, label="exact upper bound")
+        ax.plot(b[x], b["upper_bound"], color="k", lw=1.4, label="best upper bound")
         for method, grp in certs[certs["variant"] == variant].groupby("method", sort=True):
             g = grp.sort_values(x)
             ax.plot(g[x], g["alpha"], ms=3.5, lw=1.1, label=f"{method}",
@@ -153,6 +161,54 @@ def curve_figure(certs, bounds, x, xlabel, title, paths, style=None):
     save(fig, paths, s["dpi"])
 
 
+def bracket_figure(curves, paths, style=None):
+    """The bracket [best valid certificate, best upper bound] along both curves.
+
+    Parameters
+    ----------
+    curves : dict ``{"lambda": (certs, bounds), "tau_bar": (certs, bounds)}`` of the
+        curves' tables (see :func:`curve_figure`)
+    """
+    from .families import is_valid
+
+    s = _style(style)
+    certs_all = pd_concat([c for c, _ in curves.values()])
+    variants = [v for v in ("full", "position") if v in set(certs_all["variant"])]
+    fig, axes = plt.subplots(len(variants), 2, squeeze=False,
+                             figsize=(s["width"], s["height"]), layout="constrained")
+    labels = {"lambda": r"mode eigenvalue $\lambda$",
+              "tau_bar": r"maximal sampling interval $\bar\tau$ (s)"}
+    for j, x in enumerate(("lambda", "tau_bar")):
+        certs, bounds = curves[x]
+        valid = certs[[is_valid(m) for m in certs["method"]]]
+        for i, variant in enumerate(variants):
+            ax = axes[i, j]
+            b = bounds[bounds["variant"] == variant].sort_values(x)
+            v = valid[valid["variant"] == variant]
+            lo = v.groupby(x)["alpha"].max().reindex(b[x].to_numpy())
+            xs, up, low = b[x].to_numpy(float), b["upper_bound"].to_numpy(float), lo.to_numpy(float)
+            ax.fill_between(xs, np.nan_to_num(low, nan=0.0), up, where=np.isfinite(low),
+                            color="tab:green", alpha=0.3, lw=0, label="true rate lies here")
+            ax.plot(xs, up, color="k", lw=1.2, label="best upper bound")
+            ax.plot(xs, low, color="tab:green", lw=1.2, label="best valid certificate")
+            _mark_uncertified(ax, xs, low, "no valid method")
+            ax.set_ylim(bottom=0)
+            ax.set_title(f"{variant} protocol", fontsize="medium")
+            if i == len(variants) - 1:
+                ax.set_xlabel(labels[x])
+            if j == 0:
+                ax.set_ylabel(r"decay rate $\alpha$ (1/s)")
+    fig.suptitle("The true decay rate, bracketed")
+    _legend(fig, axes[0, 0], 6)
+    save(fig, paths, s["dpi"])
+
+
+def pd_concat(frames):
+    import pandas as pd
+
+    return pd.concat(frames, ignore_index=True)
+
+
 def _mark_uncertified(ax, x, alpha, method):
     """Crosses on the axis where ``method`` certified nothing: a gap is never silent."""
     miss = np.asarray(pd_isna_array(alpha))
@@ -160,7 +216,7 @@ def _mark_uncertified(ax, x, alpha, method):
         color = _METHOD_STYLE.get(method, {}).get("color")
         ax.plot(np.asarray(x, float)[miss], np.zeros(miss.sum()), ls="none", marker="x",
                 ms=4, color=color, clip_on=False, zorder=4,
-                label=f"{method}: nothing certified")
+                label=f"{method}: not certified")
 
 
 def pd_isna_array(values):
@@ -226,7 +282,8 @@ def sweep_figure(df, kind, title, paths, style=None):
         if kind == "tau":
             g = g[g["graph"] == g["graph"].iloc[0]] if len(g) else g
             b = g.drop_duplicates("tau_bar").sort_values("tau_bar")
-            ax.plot(b["tau_bar"], b["upper_bound"], color="k", lw=1.4, label="exact upper bound")
+            ax.plot(b["tau_bar"], b["upper_bound"], color="k", lw=1.4,
+                    label="upper bound (constant sampling)")
             for method, gm in g.groupby("method", sort=True):
                 gm = gm.sort_values("tau_bar")
                 ax.plot(gm["tau_bar"], gm["alpha"], ms=3.5, lw=1.1, label=method,
@@ -283,7 +340,7 @@ def decay_figure(decay, certs, paths, style=None):
                   & (certs["kd"] == g["kd"]) & (certs["tau_bar"] == g["tau_bar"])
                   & (certs["variant"] == variant)]
         if len(c):
-            ax.axhline(c["upper_bound"].iloc[0], color="k", lw=1.4, label="exact upper bound")
+            ax.axhline(c["upper_bound"].iloc[0], color="k", lw=1.4, label="best upper bound")
             for r in c.itertuples():
                 if r.alpha == r.alpha:
                     st = _METHOD_STYLE.get(r.method, {})

@@ -126,8 +126,10 @@ def initial_edges(tau_bar, h1, width, ratio=0.25):
     return np.array(edges)
 
 
-def verify_rate(P, A, Bd, tau_bar, tol=1e-5, h1=None, max_cells=20000):
-    """The decay rate that ``V(y) = yᵀPy`` proves for every interval in ``(0, τ̄]``.
+def verify_rate(P, A, Bd, tau_bar, tol=1e-5, h1=None, max_cells=20000, h_min=0.0):
+    """The decay rate that ``V(y) = yᵀPy`` proves for every interval in ``(0, τ̄]``
+    (or in ``[h_min, τ̄]``: then the cells start at ``h_min`` and there is no first
+    interval).
 
     With ``P = RᵀR`` the condition ``Φ(h)ᵀPΦ(h) ⪯ e^{−2αh}P`` reads
     ``‖RΦ(h)R⁻¹‖ ≤ e^{−αh}``; it is proved
@@ -178,11 +180,14 @@ def verify_rate(P, A, Bd, tau_bar, tol=1e-5, h1=None, max_cells=20000):
     Ah = R @ A @ Ri
     nAh = _norms(Ah) * up
     nAt = _norms(At) * up
-    h1 = 1e-6 * tau_bar if h1 is None else h1
-    g = np.expm1(nAh * h1) / (nAh * h1) - 1.0 if nAh * h1 > 0 else 0.0
-    rho = g * nAt * up
     ct = -np.linalg.eigvalsh(0.5 * (At + At.T)).max()
-    first = ct - rel * (abs(ct) + nAt) - rho - 0.5 * h1 * (nAt + rho) ** 2
+    if h_min > 0:
+        h1, first = h_min, np.inf  # intervals shorter than h_min are not admissible
+    else:
+        h1 = 1e-6 * tau_bar if h1 is None else h1
+        g = np.expm1(nAh * h1) / (nAh * h1) - 1.0 if nAh * h1 > 0 else 0.0
+        rho = g * nAt * up
+        first = ct - rel * (abs(ct) + nAt) - rho - 0.5 * h1 * (nAt + rho) ** 2
 
     def rates(left, right):
         c = 0.5 * (left + right)
@@ -201,7 +206,7 @@ def verify_rate(P, A, Bd, tau_bar, tol=1e-5, h1=None, max_cells=20000):
     edges = initial_edges(tau_bar, h1, tau_bar / 24)
     left, right = edges[:-1], edges[1:]
     cell, point = rates(left, right)
-    upper = min(float(point.min()), ct)
+    upper = min(float(point.min()), ct if h_min == 0 else np.inf)
     for _ in range(60):
         bad = cell < min(upper, first) - tol
         if not bad.any() or left.size + bad.sum() > max_cells:
@@ -246,11 +251,11 @@ class LiftedFamily(ConicFamily):
 
     name = "lifted"
     valid = True
-    OPTIONS = ("cells",)
+    OPTIONS = ("cells", "h_min")
 
     def __init__(self, A, B, tau_bar, cells=DEFAULT_CELLS, margin=DEFAULT_MARGIN,
                  backend="clarabel", solver="CLARABEL", fallback=DEFAULT_FALLBACK,
-                 verify_tol=1e-5):
+                 verify_tol=1e-5, h_min=0.0):
         super().__init__(margin)
         if not tau_bar > 0:
             raise ValueError(f"tau_bar must be > 0, got {tau_bar!r}")
@@ -260,8 +265,13 @@ class LiftedFamily(ConicFamily):
         self.B = np.asarray(B, float)
         self.tau_bar = float(tau_bar)
         self.verify_tol = float(verify_tol)
+        if not 0 <= h_min < tau_bar:
+            raise ValueError(f"h_min must be in [0, tau_bar), got {h_min!r}")
+        self.h_min = float(h_min)
         m = self.m = self.A.shape[0]
         self.h = search_grid(self.tau_bar, cells)
+        if self.h_min > 0:
+            self.h = np.concatenate([[self.h_min], self.h[self.h > self.h_min]])
         E = expm(self.h.reshape(-1, 1, 1) * sampled_generator(self.A, self.B))
         eA, G = E[:, :m, :m], E[:, :m, m:]  # Φ(h_j) = e^{A h_j} + λ Γ(h_j) B
         A_, B_ = self.A, self.B
@@ -275,6 +285,8 @@ class LiftedFamily(ConicFamily):
             batch = P.ndim == 3
             Pb = P if batch else P[None]
             ct = -(A_.T @ Pb + Pb @ A_ + lam * (B_.T @ Pb + Pb @ B_) + 2 * alpha * Pb)
+            if self.h_min > 0:  # no short intervals: the continuous-time limit is not needed
+                ct = Pb
             # every grid point at once: (batch, N, m, m)
             Pj = Pb[:, None]
             quad = (Et @ Pj @ eA + lam * (Et @ Pj @ G + Gt @ Pj @ eA) + mu * (Gt @ Pj @ G))
@@ -297,6 +309,11 @@ class LiftedFamily(ConicFamily):
         return [np.concatenate([[alpha, lam, lam * lam], np.exp(-2 * alpha * self.h)])]
 
     def cap(self, lam):
+        if self.h_min > 0:
+            from .bounds import constant_sampling_bound
+
+            return max(constant_sampling_bound(self.A, float(lam) * self.B, self.tau_bar,
+                                               h_min=self.h_min).upper_bound, 0.0) + 1e-9
         # the continuous-time condition needs α below the rate of A + λB
         acl = -np.linalg.eigvals(self.A + float(lam) * self.B).real.max()
         return max(acl, 0.0)
@@ -321,7 +338,7 @@ class LiftedFamily(ConicFamily):
         best = None
         for alpha, cand in sorted(result.accepted, key=lambda ac: -ac[0])[:candidates]:
             v = verify_rate(cand.P, self.A, float(lam) * self.B, self.tau_bar,
-                            tol=self.verify_tol)
+                            tol=self.verify_tol, h_min=self.h_min)
             if v.alpha >= 0 and (best is None or v.alpha > best.alpha):
                 best = dataclasses.replace(cand, alpha=v.alpha, cells=int(v.edges.size - 1),
                                            binding_h=v.binding_h)

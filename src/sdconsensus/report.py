@@ -18,7 +18,7 @@ def _f(x, digits=4):
     return "--" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
 
 
-def macros(certs, modes, decay, consensus, eigenvalues) -> str:
+def macros(certs, modes, decay, consensus, eigenvalues, brackets=None) -> str:
     """``\\newcommand`` lines for every number the report's text quotes."""
     ex = tables.paper_facts()["example"]
     claims = {c["variant"]: c["alpha"] for c in tables.paper_facts()["claims"] if "alpha" in c}
@@ -42,7 +42,26 @@ def macros(certs, modes, decay, consensus, eigenvalues) -> str:
         "mcPosition": _f(decay.loc[decay["variant"] == "position", "rate"].min()),
         "consensusError": f"{consensus['position_error'].max():.1e}",
     }
+    if brackets is not None:
+        net = evidence.paper_example(brackets)
+        net = net[net["scope"] == "network"].set_index("variant")
+        for variant, tag in (("full", "Full"), ("position", "Position")):
+            r = net.loc[variant]
+            vals[f"bracketLo{tag}"] = _f(r["lower"])
+            vals[f"bracketHi{tag}"] = _f(r["upper"])
+            vals[f"bracketWidth{tag}"] = f"{100 * r['width']:.2g}"
+            vals[f"bracketMethod{tag}"] = str(r["lower_method"])
+            vals[f"worstSequence{tag}"] = _sequence_tex(r["worst_sequence"])
     return "".join(f"\\newcommand{{\\{k}}}{{{v}}}\n" for k, v in vals.items())
+
+
+def _sequence_tex(text):
+    """``1*3;0.001*2941`` as ``1 (×3), 0.001 (×2941)``."""
+    items = []
+    for item in str(text).split(";"):
+        h, _, n = item.partition("*")
+        items.append(f"{h} ($\\times${n})" if n else h)
+    return ", ".join(items)
 
 
 def _tex_table(df, columns, heads, fmt=None, spec=None):
@@ -70,16 +89,17 @@ def report_tables(certs, modes, consensus, claims) -> dict:
     paper = certs[certs["graph"] == "paper"]
     return {
         "certificates": _tex_table(
-            paper, ["variant", "method", "alpha", "binding_lambda", "upper_bound", "sound",
-                    "paper_claim", "best_alpha", "gap_ratio"],
-            ["variant", "method", r"$\alpha$", r"binding $\lambda$", "bound", "sound", "paper",
-             "best", "ratio"], spec="llrrrlrrr"),
+            paper, ["variant", "method", "alpha", "binding_lambda", "upper_bound", "valid",
+                    "consistent", "paper_claim", "best_alpha", "gap_ratio"],
+            ["variant", "method", r"$\alpha$", r"binding $\lambda$", "bound", "valid",
+             "consistent", "paper", "best", "ratio"], spec="llrrrllrrr"),
         "modes": _tex_table(
             modes[modes["graph"] == "paper"],
-            ["variant", "method", "lambda", "alpha", "upper_bound", "worst_sequence", "sound"],
+            ["variant", "method", "lambda", "alpha", "upper_bound", "worst_sequence",
+             "consistent"],
             ["variant", "method", r"$\lambda$", r"$\alpha$", "bound", "worst sequence (s)",
-             "sound"],
-            fmt={"worst_sequence": lambda v: str(v).replace(";", ", ")}, spec="llrrrll"),
+             "consistent"],
+            fmt={"worst_sequence": _sequence_tex}, spec="llrrrll"),
         "consensus": _tex_table(
             consensus, ["variant", "intervals", "predicted_position", "simulated_position",
                         "position_error"],

@@ -22,9 +22,9 @@ from .modes import distinct_modes, system_matrices
 log = logging.getLogger(__name__)
 
 SWEEP_KEYS = ("graphs", "kp", "kd", "tau_bar", "variants", "methods")
-COLUMNS = ["sweep", "graph", "family", "n", "kp", "kd", "tau_bar", "variant", "method",
-           "alpha", "binding_lambda", "upper_bound", "sound", "modes", "certified_by",
-           "solver_failures"]
+COLUMNS = ["sweep", "graph", "family", "n", "kp", "kd", "tau_bar", "h_min", "variant",
+           "method", "alpha", "binding_lambda", "upper_bound", "valid", "consistent", "modes",
+           "certified_by", "solver_failures"]
 
 #: graphs with more distinct modes than this are certified from their spectrum enclosure
 INTERVAL_THRESHOLD = 60
@@ -101,7 +101,7 @@ def graph_modes(spec):
 
 
 def run_chunk(chunk: dict, tol=1e-4, margin=1e-7, cells=None, n_grid=_bounds.DEFAULT_GRID,
-              soundness_tol=certify.DEFAULT_SOUNDNESS_TOL, progress=None):
+              soundness_tol=certify.DEFAULT_SOUNDNESS_TOL, progress=None, h_min=0.0):
     """Certify every k_d of one chunk; one row per configuration (see :data:`COLUMNS`)."""
     from .spectral import max_alpha_interval
 
@@ -112,8 +112,8 @@ def run_chunk(chunk: dict, tol=1e-4, margin=1e-7, cells=None, n_grid=_bounds.DEF
     for i, kd in enumerate(chunk["kd"], 1):
         start = time.perf_counter()
         A, B = system_matrices(kp, kd, variant)
-        ub = [_bounds.constant_sampling_bound(A, lam * B, tau, n_grid=n_grid).upper_bound
-              for lam in lams]
+        ub = [_bounds.constant_sampling_bound(A, lam * B, tau, n_grid=n_grid,
+                                              h_min=h_min).upper_bound for lam in lams]
         failures = 0
         if interval is not None and families.supports_vertices(method):
             res = max_alpha_interval(A, B, tau, *interval, method=method, tol=tol,
@@ -123,7 +123,7 @@ def run_chunk(chunk: dict, tol=1e-4, margin=1e-7, cells=None, n_grid=_bounds.DEF
         elif interval is not None:
             alpha, binding, by = None, None, f"skipped: {method} needs every mode"
         else:
-            fam = families.make(method, A, B, tau, margin=margin, cells=cells)
+            fam = families.make(method, A, B, tau, margin=margin, cells=cells, h_min=h_min)
 
             def counted(res):
                 nonlocal failures
@@ -133,10 +133,11 @@ def run_chunk(chunk: dict, tol=1e-4, margin=1e-7, cells=None, n_grid=_bounds.DEF
             by = "modes"
         bound = float(min(ub))
         rows.append({"sweep": chunk["sweep"], "graph": spec, "family": graphs.family(spec),
-                     "n": n, "kp": kp, "kd": float(kd), "tau_bar": tau, "variant": variant,
-                     "method": method, "alpha": alpha, "binding_lambda": binding,
-                     "upper_bound": bound,
-                     "sound": certify.is_sound(alpha, bound, soundness_tol),
+                     "n": n, "kp": kp, "kd": float(kd), "tau_bar": tau, "h_min": float(h_min),
+                     "variant": variant, "method": method, "alpha": alpha,
+                     "binding_lambda": binding, "upper_bound": bound,
+                     "valid": families.is_valid(method),
+                     "consistent": certify.is_consistent(alpha, bound, soundness_tol),
                      "modes": int(lams.size) if interval is None else None,
                      "certified_by": by, "solver_failures": failures})
         if progress:
@@ -154,10 +155,10 @@ def aggregate(frames) -> pd.DataFrame:
 
 
 def summary_line(name: str, df: pd.DataFrame) -> str:
-    """One line: configurations, how many certified, soundness, the range of α."""
+    """One line: configurations, how many certified, consistency, the range of α."""
     cert = df["alpha"].notna()
     rng = (f"alpha in [{df.loc[cert, 'alpha'].min():.4g}, {df.loc[cert, 'alpha'].max():.4g}]"
            if cert.any() else "nothing certified")
-    unsound = int((~df["sound"].astype(bool)).sum())
+    bad = int((df.loc[cert, "consistent"].astype(str).str.lower() == "false").sum())
     return (f"sweep {name}: {len(df)} configurations, {int(cert.sum())} certified, "
-            f"{'all sound' if unsound == 0 else f'{unsound} UNSOUND'}, {rng}")
+            f"{'all within their bounds' if bad == 0 else f'{bad} ABOVE THEIR BOUND'}, {rng}")

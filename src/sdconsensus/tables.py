@@ -10,11 +10,14 @@ import pandas as pd
 import yaml
 
 MODE_COLUMNS = ["graph", "kp", "kd", "tau_bar", "variant", "method", "lambda", "alpha",
-                "upper_bound", "sound", "multiplicity", "h", "constant_bound",
-                "worst_sequence", "best_alpha", "best_method", "gap_ratio", "solver_failures"]
+                "upper_bound", "valid", "consistent", "h_min", "multiplicity", "h",
+                "constant_bound", "worst_sequence", "best_alpha", "best_method", "gap_ratio",
+                "solver_failures"]
 CERT_COLUMNS = ["graph", "kp", "kd", "tau_bar", "variant", "method", "alpha",
-                "binding_lambda", "upper_bound", "sound", "paper_claim", "best_alpha",
-                "gap_ratio", "worst_sequence", "solver_failures"]
+                "binding_lambda", "upper_bound", "valid", "consistent", "h_min", "paper_claim",
+                "best_alpha", "gap_ratio", "worst_sequence", "solver_failures"]
+BRACKET_COLUMNS = ["graph", "kp", "kd", "tau_bar", "h_min", "variant", "scope", "lambda",
+                   "lower", "lower_method", "upper", "width", "worst_sequence"]
 KEY = ["graph", "kp", "kd", "tau_bar", "variant", "method"]
 
 #: significant digits of floats in the published tables
@@ -44,6 +47,20 @@ def modes_frame(summaries) -> pd.DataFrame:
     rows = [{k: r.get(k) for k in MODE_COLUMNS} for s in summaries for r in s["modes"]]
     return _sorted(pd.DataFrame(rows, columns=MODE_COLUMNS), extra=["lambda"],
                    ascending_extra=[False])
+
+
+def brackets_frame(summaries) -> pd.DataFrame:
+    """One row per (configuration, mode) and per network: the true rate's bracket."""
+    from .certify import brackets
+
+    rows = brackets(summaries)
+    df = pd.DataFrame(rows, columns=BRACKET_COLUMNS)
+    order = {"network": 0, "mode": 1}
+    df = df.assign(_s=df["scope"].map(order))
+    df = df.sort_values(["graph", "kp", "kd", "tau_bar", "variant", "_s", "lambda"],
+                        ascending=[True, True, True, True, True, True, False],
+                        kind="mergesort")
+    return df.drop(columns="_s").reset_index(drop=True)
 
 
 def certificates_frame(summaries) -> pd.DataFrame:
@@ -108,7 +125,7 @@ def check_expected(got: pd.DataFrame, exp: pd.DataFrame, atol, key=KEY):
 
     Every expected row (matched on ``key``) must be present; ``alpha`` and
     ``upper_bound`` must agree within ``atol`` (both empty counts as agreement) and
-    ``sound`` exactly.
+    ``valid`` and ``consistent`` exactly.
 
     Returns
     -------
@@ -130,12 +147,16 @@ def check_expected(got: pd.DataFrame, exp: pd.DataFrame, atol, key=KEY):
                 continue
             if pd.isna(a) or pd.isna(b) or abs(a - b) > atol:
                 bad.append(f"{col} {b} (expected {a})")
-        if bool(d["sound_expected"]) != bool(d["sound"]):
-            bad.append(f"sound {d['sound']} (expected {d['sound_expected']})")
+        for col in ("valid", "consistent"):
+            a, b = d[f"{col}_expected"], d[col]
+            if not (pd.isna(a) and pd.isna(b)) and (pd.isna(a) or pd.isna(b)
+                                                    or bool(a) != bool(b)):
+                bad.append(f"{col} {b} (expected {a})")
         ok &= not bad
         lines.append(("FAIL " if bad else "ok   ") + name
                      + (": " + "; ".join(bad) if bad else
-                        f": alpha={d['alpha']} upper_bound={d['upper_bound']} sound={d['sound']}"))
+                        f": alpha={d['alpha']} upper_bound={d['upper_bound']} "
+                        f"valid={d['valid']} consistent={d['consistent']}"))
     return ok, lines
 
 
@@ -148,7 +169,8 @@ def to_markdown(frame: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-_TEX_HEAD = {"kp": "$k_p$", "kd": "$k_d$", "tau_bar": r"$\bar\tau$", "lambda": r"$\lambda$",
+_TEX_HEAD = {"h_min": r"$h_{\min}$", "lower": "lower", "upper": "upper", "width": "width",
+             "kp": "$k_p$", "kd": "$k_d$", "tau_bar": r"$\bar\tau$", "lambda": r"$\lambda$",
              "alpha": r"$\alpha$", "upper_bound": "bound", "binding_lambda": r"binding $\lambda$",
              "paper_claim": "paper", "multiplicity": "mult.", "h": "$h^*$",
              "solver_failures": "fails", "constant_bound": "const.\\ bound",

@@ -18,5 +18,7 @@ rule certify:
         margin=config["certify"]["margin"],
         backend=config["certify"]["backend"],
         cells=config["certify"]["lifted_cells"],
+        order=config["certify"]["polar_order"],
+        h_min=config["h_min"],
     script:
         "../../scripts/certify.py"

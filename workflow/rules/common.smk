@@ -24,6 +24,7 @@ GRAPHS = {slug(spec): spec for spec in config["graphs"]}
 SIM_GRAPHS = [slug(spec) for spec in config["simulation"]["graphs"]]
 VARIANTS = config["variants"]
 METHODS = config["methods"]
+CURVE_METHODS = config["curves"]["methods"]
 FIG_EXT = ["pdf", "png"]
 #: sweep name -> resolved sweep (lists), and -> {chunk name: chunk parameters}
 SWEEPS = {name: sweeplib.resolve(sw, config) for name, sw in config["sweeps"].items()}
@@ -33,7 +34,7 @@ SWEEP_CHUNKS = {name: sweeplib.chunks(name, sw) for name, sw in SWEEPS.items()}
 wildcard_constraints:
     graph="|".join(sorted(GRAPHS)) or "NONE",
     variant="full|position",
-    method="printed|derived|lifted",
+    method="printed|derived|lifted|polar",
     ext="pdf|png",
     sweep="|".join(sorted(SWEEPS)) or "NONE",
     chunk="[A-Za-z0-9_.-]+",
@@ -95,6 +96,20 @@ def curve_title_tau():
     )
 
 
+def worst_sequence_search():
+    """How the Monte Carlo's worst-sequence law finds its sequence: as the bounds do."""
+    b = config["bounds"]
+    return dict(
+        n_grid=b["n_grid"],
+        sequence_length=b["sequence_length"],
+        sequence_grid=b["sequence_grid"],
+        search_length=b["search_length"],
+        search_starts=b["search_starts"],
+        seed=b["search_seed"],
+        h_min=config["h_min"],
+    )
+
+
 def first_simulation(variant):
     """The first simulated graph's run of ``variant`` (the consensus-value check)."""
     return f"results/simulations/{SIM_GRAPHS[0]}/{variant}.npz" if SIM_GRAPHS else []
@@ -104,6 +119,7 @@ def first_simulation(variant):
 REPORT_FIGURES = [
     "alpha_vs_tau_bar",
     "alpha_vs_lambda",
+    "brackets",
     "fig1_paper",
     "fig2_paper",
     "fig3_paper",
@@ -118,7 +134,11 @@ def figure_files():
     out += expand(
         "results/figures/fig{n}_{graph}.{ext}", n=[1, 2, 3], graph=SIM_GRAPHS, ext=FIG_EXT
     )
-    out += expand("results/figures/alpha_vs_{x}.{ext}", x=["lambda", "tau_bar"], ext=FIG_EXT)
+    out += expand(
+        "results/figures/{name}.{ext}",
+        name=["alpha_vs_lambda", "alpha_vs_tau_bar", "brackets"],
+        ext=FIG_EXT,
+    )
     return out
 
 

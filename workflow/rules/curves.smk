@@ -16,6 +16,8 @@ rule curve_lambda:
         tol=config["curves"]["tol"],
         margin=config["certify"]["margin"],
         cells=config["certify"]["lifted_cells"],
+        order=config["certify"]["polar_order"],
+        h_min=config["h_min"],
     script:
         "../../scripts/curve_lambda.py"
 
@@ -39,6 +41,8 @@ rule curve_tau:
         tol=config["curves"]["tol"],
         margin=config["certify"]["margin"],
         cells=config["certify"]["lifted_cells"],
+        order=config["certify"]["polar_order"],
+        h_min=config["h_min"],
         n_grid=config["bounds"]["n_grid"],
     script:
         "../../scripts/curve_tau.py"
@@ -63,19 +67,28 @@ rule curve_bounds:
         n_grid=config["bounds"]["n_grid"],
         sequence_length=config["bounds"]["sequence_length"],
         sequence_grid=config["bounds"]["sequence_grid"],
+        search_length=config["curves"]["search_length"],
+        search_starts=config["curves"]["search_starts"],
+        search_seed=config["bounds"]["search_seed"],
+        h_min=config["h_min"],
     script:
         "../../scripts/curve_bounds.py"
 
 
 rule curve_figures:
     input:
-        lam=expand("results/curves/lambda_{variant}_{method}.csv", variant=VARIANTS, method=METHODS),
+        lam=expand(
+            "results/curves/lambda_{variant}_{method}.csv", variant=VARIANTS, method=CURVE_METHODS
+        ),
         lam_bound=expand("results/curves/lambda_{variant}_bound.csv", variant=VARIANTS),
-        tau=expand("results/curves/tau_{variant}_{method}.csv", variant=VARIANTS, method=METHODS),
+        tau=expand(
+            "results/curves/tau_{variant}_{method}.csv", variant=VARIANTS, method=CURVE_METHODS
+        ),
         tau_bound=expand("results/curves/tau_{variant}_bound.csv", variant=VARIANTS),
     output:
         alpha_vs_lambda=reported("results/figures/alpha_vs_lambda", "curves", "Certificates"),
         alpha_vs_tau_bar=reported("results/figures/alpha_vs_tau_bar", "curves", "Certificates"),
+        brackets=reported("results/figures/brackets", "brackets_figure", "Certificates"),
     log:
         "logs/curves/figures.log",
     conda:

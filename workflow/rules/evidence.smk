@@ -1,6 +1,7 @@
 rule decay:
     input:
         graph_json="results/graphs/{graph}.json",
+        bounds_table="results/bounds/{graph}/{variant}.csv",
     output:
         table="results/decay/{graph}/{variant}.csv",
     log:
@@ -19,6 +20,7 @@ rule decay:
         runs=config["evidence"]["runs"],
         horizon=config["evidence"]["horizon"],
         seed=config["seed"],
+        bounds=worst_sequence_search(),
     script:
         "../../scripts/decay.py"
 

@@ -7,6 +7,7 @@ rule paper:
         decay="results/tables/decay.csv",
         consensus="results/tables/consensus.csv",
         claims="results/tables/claims.csv",
+        brackets="results/tables/brackets.csv",
         figures=expand("results/figures/{name}.pdf", name=REPORT_FIGURES),
     output:
         pdf=report(

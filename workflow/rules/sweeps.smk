@@ -15,6 +15,7 @@ rule sweep_chunk:
         cells=config["certify"]["lifted_cells"],
         n_grid=config["bounds"]["n_grid"],
         soundness_tol=config["bounds"]["soundness_tol"],
+        h_min=config["h_min"],
     script:
         "../../scripts/sweep_chunk.py"
 

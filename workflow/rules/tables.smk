@@ -5,6 +5,7 @@ rule tables:
     output:
         modes=reported_table("results/tables/modes", "tables", "Certificates"),
         network=reported_table("results/tables/certificates", "tables", "Certificates"),
+        brackets=reported_table("results/tables/brackets", "brackets", "Certificates"),
     log:
         "logs/tables.log",
     conda:

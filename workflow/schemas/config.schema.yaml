@@ -62,14 +62,23 @@ properties:
     default: [full, position]
   methods:
     description: >
-      Certificates: printed (the paper's LMI as printed), derived (the LMI that follows
-      from its functional), lifted (a quadratic function of the sampled state, sound on
-      every interval in (0, tau_bar]).
+      Certificates: printed (the paper's LMI as printed; no proof, judged only),
+      derived (the LMI that follows from its functional), lifted (a quadratic function
+      of the sampled state, verified on every interval), polar (a homogeneous function
+      |y|^2 p(theta) of a 2-dimensional mode, verified on every interval).
     type: array
     minItems: 1
     uniqueItems: true
-    items: {enum: [printed, derived, lifted]}
-    default: [printed, derived, lifted]
+    items: {enum: [printed, derived, lifted, polar]}
+    default: [printed, derived, lifted, polar]
+  h_min:
+    description: >
+      Smallest admissible sampling interval (s), 0 <= h_min < every tau_bar: certificates,
+      bounds and worst sequences consider intervals in [h_min, tau_bar] only (0: any
+      interval in (0, tau_bar]).
+    type: number
+    minimum: 0
+    default: 0.0
   certify:
     type: object
     additionalProperties: false
@@ -99,6 +108,12 @@ properties:
         minimum: 2
         maximum: 200
         default: 32
+      polar_order:
+        description: Order K of the polar certificate's trigonometric polynomial (1 = quadratic).
+        type: integer
+        minimum: 1
+        maximum: 24
+        default: 8
   bounds:
     type: object
     additionalProperties: false
@@ -128,6 +143,25 @@ properties:
         minimum: 4
         maximum: 60
         default: 24
+      search_length:
+        description: >
+          Longest sequence of long intervals and bursts of short ones in the local
+          search for slower sampling (0 turns the search off).
+        type: integer
+        minimum: 0
+        maximum: 16
+        default: 8
+      search_starts:
+        description: Seeded starts of that search per sequence length.
+        type: integer
+        minimum: 1
+        maximum: 200
+        default: 12
+      search_seed:
+        description: Seed of the search's random starts (independent of the simulations' seed).
+        type: integer
+        minimum: 0
+        default: 1
   sweeps:
     description: >
       Named parameter sweeps. Each lists any of graphs, kp, kd, tau_bar, variants and
@@ -158,7 +192,7 @@ properties:
           type: array
           minItems: 1
           uniqueItems: true
-          items: {enum: [printed, derived, lifted]}
+          items: {enum: [printed, derived, lifted, polar]}
         tol:
           description: Search tolerance on alpha (1/s) of this sweep (default certify.tol).
           type: number
@@ -191,6 +225,27 @@ properties:
         description: tau_bar values (s) of the alpha-versus-tau_bar curve.
         $ref: "#/definitions/positive_list"
         default: {start: 0.05, stop: 2.05, num: 41}
+      methods:
+        description: >
+          Methods drawn in the curves (polar is left out by default: it costs about 0.5 s
+          a mode, and the curves certify several hundred modes).
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [printed, derived, lifted, polar]}
+        default: [printed, derived, lifted]
+      search_length:
+        description: Longest burst sequence searched for the curves' bounds (0 off).
+        type: integer
+        minimum: 0
+        maximum: 16
+        default: 6
+      search_starts:
+        description: Seeded starts of that search per sequence length, for the curves.
+        type: integer
+        minimum: 1
+        maximum: 200
+        default: 3
       tol:
         description: Bisection tolerance on alpha for the curves (1/s), coarser than certify.tol.
         type: number

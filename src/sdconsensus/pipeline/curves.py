@@ -15,41 +15,46 @@ def _write(path, rows):
     io.write_csv(path, pd.DataFrame(rows))
 
 
-def curve_lambda(*, table, kp, kd, tau_bar, points, tol, margin, cells, variant, method):
+def curve_lambda(*, table, kp, kd, tau_bar, points, tol, margin, cells, order, h_min, variant,
+                 method):
     start = time.perf_counter()
     rows = curves_lib.lambda_curve(kp, kd, tau_bar, variant, method,
                                    curves_lib.lambda_grid(points), tol=tol, margin=margin,
-                                   cells=cells, progress=log.info)
+                                   cells=cells, order=order, h_min=h_min, progress=log.info)
     _write(table, rows)
     log.info("%d points in %.2f s", len(rows), time.perf_counter() - start)
 
 
-def curve_tau(*, graph_json, table, kp, kd, tau_bars, tol, margin, cells, n_grid, variant,
-              method):
+def curve_tau(*, graph_json, table, kp, kd, tau_bars, tol, margin, cells, order, h_min, n_grid,
+              variant, method):
     start = time.perf_counter()
     g = io.read_json(graph_json)
     rows = curves_lib.tau_curve(g["eigenvalues"], kp, kd, tau_bars, variant, method, tol=tol,
-                                margin=margin, cells=cells, n_grid=n_grid, progress=log.info)
+                                margin=margin, cells=cells, order=order, h_min=h_min,
+                                n_grid=n_grid, progress=log.info)
     _write(table, rows)
     log.info("%d tau_bar values in %.2f s", len(rows), time.perf_counter() - start)
 
 
 def curve_bounds(*, graph_json, lam, tau, kp, kd, tau_bar, tau_bars, points, n_grid,
-                 sequence_length, sequence_grid, variant):
+                 sequence_length, sequence_grid, search_length, search_starts, search_seed,
+                 h_min, variant):
     start = time.perf_counter()
+    search = dict(n_grid=n_grid, sequence_length=sequence_length, sequence_grid=sequence_grid,
+                  search_length=search_length, search_starts=search_starts, h_min=h_min,
+                  seed=search_seed)
     rows = curves_lib.lambda_bounds(kp, kd, tau_bar, variant, curves_lib.lambda_grid(points),
-                                    n_grid, sequence_length, sequence_grid)
+                                    **search)
     _write(lam, rows)
     g = io.read_json(graph_json)
-    trows = curves_lib.tau_bounds(g["eigenvalues"], kp, kd, tau_bars, variant, n_grid,
-                                  sequence_length, sequence_grid)
+    trows = curves_lib.tau_bounds(g["eigenvalues"], kp, kd, tau_bars, variant, **search)
     _write(tau, trows)
     log.info("bounds for %d lambda and %d tau_bar values in %.2f s", len(rows), len(trows),
              time.perf_counter() - start)
 
 
 def curve_figures(*, lam, lam_bound, tau, tau_bound, alpha_vs_lambda, alpha_vs_tau_bar,
-                  title_lambda, title_tau, style):
+                  brackets, title_lambda, title_tau, style):
     import pandas as pd
 
     from .. import figures  # matplotlib only in the jobs that draw
@@ -57,9 +62,11 @@ def curve_figures(*, lam, lam_bound, tau, tau_bound, alpha_vs_lambda, alpha_vs_t
     def cat(paths):
         return pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)
 
-    figures.curve_figure(cat(lam), cat(lam_bound), "lambda", r"mode eigenvalue $\lambda$",
+    curves = {"lambda": (cat(lam), cat(lam_bound)), "tau_bar": (cat(tau), cat(tau_bound))}
+    figures.curve_figure(*curves["lambda"], "lambda", r"mode eigenvalue $\lambda$",
                          title_lambda, alpha_vs_lambda, style)
-    figures.curve_figure(cat(tau), cat(tau_bound), "tau_bar",
+    figures.curve_figure(*curves["tau_bar"], "tau_bar",
                          r"maximal sampling interval $\bar\tau$ (s)", title_tau,
                          alpha_vs_tau_bar, style)
+    figures.bracket_figure(curves, brackets, style)
     log.info("curves drawn")

@@ -9,16 +9,22 @@ from .. import io, tables
 from . import log
 
 
-def decay(*, graph_json, table, kp, kd, tau_bar, low, high, runs, horizon, seed, graph,
-          variant):
+def decay(*, graph_json, bounds_table, table, kp, kd, tau_bar, low, high, runs, horizon, seed,
+          bounds, graph, variant):
     import numpy as np
     import pandas as pd
 
     g = io.read_json(graph_json)
     start = time.perf_counter()
+    worst = evidence_lib.stored_worst_sequence(pd.read_csv(bounds_table,
+                                                           dtype={"worst_sequence": str}),
+                                               kp, kd, tau_bar)
+    if worst is None:
+        log.info("no stored bound for kp=%g kd=%g tau_bar=%g: searching the worst sequence",
+                 kp, kd, tau_bar)
     rows = evidence_lib.monte_carlo(np.array(g["adjacency"], float), np.array(g["pi"]),
                                     g["eigenvalues"], kp, kd, tau_bar, variant, runs, seed,
-                                    horizon, low, high)
+                                    horizon, low, high, bounds=bounds, worst=worst)
     df = pd.DataFrame(rows).assign(graph=g["name"], kp=kp, kd=kd, tau_bar=tau_bar,
                                    variant=variant)
     io.write_csv(table, df)

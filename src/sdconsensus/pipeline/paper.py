@@ -8,14 +8,15 @@ from .. import io, report
 from . import log
 
 
-def paper(*, tex, graph_json, certificates, modes, decay, consensus, claims, figures, pdf,
-          macros, generated, latex_log):
+def paper(*, tex, graph_json, certificates, modes, decay, consensus, claims, brackets, figures,
+          pdf, macros, generated, latex_log):
     import pandas as pd
 
     certs, mds = pd.read_csv(certificates), pd.read_csv(modes)
     dec, cons, clm = pd.read_csv(decay), pd.read_csv(consensus), pd.read_csv(claims)
+    br = pd.read_csv(brackets, dtype={"worst_sequence": str})
     io.write_text(macros, report.macros(certs, mds, dec, cons,
-                                        io.read_json(graph_json)["eigenvalues"]))
+                                        io.read_json(graph_json)["eigenvalues"], br))
     parts = report.report_tables(certs, mds, cons, clm)
     by_name = {os.path.basename(p): p for p in generated}
     for name, text in parts.items():

@@ -9,7 +9,8 @@ from .. import sweeps as sweeps_lib
 from . import log
 
 
-def sweep_chunk(*, table, values, tol, margin, cells, n_grid, soundness_tol, sweep, chunk):
+def sweep_chunk(*, table, values, tol, margin, cells, n_grid, soundness_tol, h_min, sweep,
+                chunk):
     import pandas as pd
 
     start = time.perf_counter()
@@ -17,7 +18,7 @@ def sweep_chunk(*, table, values, tol, margin, cells, n_grid, soundness_tol, swe
              sweep, values["graph"], values["variant"], values["method"], values["tau_bar"],
              values["kp"], len(values["kd"]))
     rows = sweeps_lib.run_chunk(values, tol=tol, margin=margin, cells=cells, n_grid=n_grid,
-                                soundness_tol=soundness_tol, progress=log.info)
+                                soundness_tol=soundness_tol, progress=log.info, h_min=h_min)
     io.write_csv(table, pd.DataFrame(rows, columns=sweeps_lib.COLUMNS))
     log.info("chunk done in %.2f s", time.perf_counter() - start)
 

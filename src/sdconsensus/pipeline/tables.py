@@ -7,15 +7,22 @@ from .. import tables as tables_lib
 from . import log
 
 
-def tables(*, certificates, bounds, modes, network, soundness_tol):
+def tables(*, certificates, bounds, modes, network, brackets, soundness_tol):
     certs = [r for p in certificates for r in io.read_records(p)]
     bnds = [r for p in bounds for r in io.read_records(p)]
     summaries = tables_lib.summaries(certs, bnds, soundness_tol)
     tables_lib.write_tables(tables_lib.modes_frame(summaries), modes)
     frame = tables_lib.certificates_frame(summaries)
     tables_lib.write_tables(frame, network)
+    br = tables_lib.brackets_frame(summaries)
+    tables_lib.write_tables(br, brackets)
+    for r in br[br["scope"] == "network"].to_dict("records"):
+        log.info("%s kp=%g kd=%g tau_bar=%g %s: the true rate lies in [%s, %.6f] (%s)",
+                 r["graph"], r["kp"], r["kd"], r["tau_bar"], r["variant"], r["lower"],
+                 r["upper"], r["lower_method"])
     for r in frame.to_dict("records"):
         alpha = "none" if r["alpha"] != r["alpha"] or r["alpha"] is None else f"{r['alpha']:.6f}"
-        log.info("%s kp=%g kd=%g tau_bar=%g %-8s %-7s alpha=%s bound=%.6f sound=%s claim=%s",
-                 r["graph"], r["kp"], r["kd"], r["tau_bar"], r["variant"], r["method"], alpha,
-                 r["upper_bound"], r["sound"], r["paper_claim"])
+        log.info("%s kp=%g kd=%g tau_bar=%g %-8s %-7s alpha=%s bound=%.6f valid=%s "
+                 "consistent=%s claim=%s", r["graph"], r["kp"], r["kd"], r["tau_bar"],
+                 r["variant"], r["method"], alpha, r["upper_bound"], r["valid"],
+                 r["consistent"], r["paper_claim"])
