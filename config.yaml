@@ -41,8 +41,10 @@ bounds:
   search_starts: 12      #   short ones: local search from 12 seeded starts per length
   search_seed: 1
 
-# Named parameter sweeps: any of graphs, kp, kd, tau_bar, variants, methods (omitted keys
-# take the values above). One job per (graph, variant, method, tau_bar, kp); results in
+# Named parameter sweeps: any of graphs, kp, kd, tau_bar, variants, methods and tol. A sweep
+# INHERITS every key it omits from the top level above (graphs: [paper] here, so adding a
+# graph at the top adds it to the tau and gains sweeps too; tol from certify.tol; h_min
+# always). One job per (graph, variant, method, tau_bar, kp); results in
 # results/sweeps/<name>.csv, figures results/figures/sweep_<name>_{tau,gains,size}.
 # Random graph families carry their seed in the name, e.g. erdos_renyi:N:P:SEED.
 sweeps:
@@ -50,9 +52,9 @@ sweeps:
     tau_bar: [0.5, 1.0, 1.5]
     variants: [full]
     methods: [derived]
-  gains:        # heat map over (kp, kd), 12 x 12, log-spaced around the paper's (1, 2)
-    kp: {start: 0.25, stop: 4.0, num: 12, spacing: log}
-    kd: {start: 0.5, stop: 8.0, num: 12, spacing: log}
+  gains:        # heat map over (kp, kd), 13 x 13, log-spaced through the paper's (1, 2)
+    kp: {start: 0.25, stop: 4.0, num: 13, spacing: log}
+    kd: {start: 0.5, stop: 8.0, num: 13, spacing: log}
     variants: [full]
     methods: [derived, lifted]
     tol: 1.0e-3

@@ -7,7 +7,7 @@ import pytest
 from sdconsensus.cli import main
 
 KEYS = {"graph", "kp", "kd", "tau_bar", "h_min", "variant", "method", "alpha",
-        "binding_lambda", "upper_bound", "valid", "consistent", "modes"}
+        "binding_lambda", "bound_lambda", "upper_bound", "valid", "consistent", "modes"}
 
 
 def test_certify_json_record(capsys):
@@ -24,6 +24,9 @@ def test_certify_json_record(capsys):
     assert len(r["modes"]) == 5
     assert set(r["modes"][0]) == {"lambda", "alpha", "upper_bound", "consistent"}
     assert r["upper_bound"] == pytest.approx(min(m["upper_bound"] for m in r["modes"]))
+    # the mode whose bound is the network's is named, apart from the binding certificate's
+    low = min(r["modes"], key=lambda m: m["upper_bound"])
+    assert r["bound_lambda"] == low["lambda"]
 
 
 def test_certify_product_of_lists(capsys):
@@ -59,7 +62,12 @@ def test_bound_records(capsys):
 def test_readable_table(capsys):
     assert main(["certify", "--graph", "paper", "--method", "printed,derived"]) == 0
     out = capsys.readouterr().out
-    assert "ABOVE THE BOUND" in out and "(no proof)" in out and "derived" in out
+    assert "ABOVE THE BOUND" in out and "derived" in out
+    rows = {line.split()[5]: line.split() for line in out.splitlines()
+            if line.startswith("paper")}
+    # printed: neither valid (no proof) nor consistent (λ₂ above its bound); derived: both
+    assert rows["printed"][-2:] == ["NO", "NO"] and rows["derived"][-2:] == ["yes", "yes"]
+    assert "valid: the method has a proof (printed has none)" in " ".join(out.split())
 
 
 @pytest.mark.parametrize("args,needle", [

@@ -59,6 +59,16 @@ BAD = {
     ("sweeps", "s", "graphs"): st.just(["ring:1"]),
     ("sweeps", "s", "colour"): st.just("red"),
 }
+# finite numbers only, each in its domain: nan and inf pass JSON Schema's bounds
+EXTREME = st.sampled_from([float("nan"), float("inf"), -float("inf"), 1e308, -1e308])
+for _path in [("kp",), ("kd",), ("tau_bar",), ("sweeps", "s", "tau_bar"), ("sweeps", "s", "kp")]:
+    BAD[_path] = st.one_of(BAD.get(_path, EXTREME.map(lambda x: [x])),
+                           st.lists(EXTREME, min_size=1, max_size=2))
+for _path in [("h_min",), ("certify", "tol"), ("certify", "margin"), ("curves", "tau_bar"),
+              ("curves", "kp"), ("simulation", "horizon"), ("simulation", "tau_bar"),
+              ("simulation", "kd"), ("figures", "width"), ("check", "atol"),
+              ("evidence", "horizon"), ("sweeps", "s", "tol")]:
+    BAD[_path] = st.one_of(BAD[_path], EXTREME) if _path in BAD else EXTREME
 UNKNOWN = st.sampled_from([("colour",), ("certify", "tolerance"), ("simulation", "seed"),
                            ("bounds", "grid")])
 

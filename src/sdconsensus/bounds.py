@@ -458,7 +458,17 @@ def mode_upper_bound(A, Bd, tau_bar, n_grid=DEFAULT_GRID, sequence_length=1,
     dict with ``upper_bound`` (1/s), ``h`` and ``constant_bound`` (the best constant
     interval and its rate; ``h = 0`` for the continuous-time limit) and
     ``worst_sequence`` (the sequence attaining ``upper_bound``)
+
+    Raises
+    ------
+    sdconsensus.domains.DomainError
+        for a system that overflows over one interval (:func:`domains.check_growth`)
+        or a grid outside its domain.
     """
+    from . import domains
+
+    domains.check_growth(A, tau_bar)
+    domains.check("n_grid", n_grid, "n_grid")
     b = constant_sampling_bound(A, Bd, tau_bar, n_grid=n_grid, h_min=h_min)
     h0 = b.h if b.h > 0 else max(h_min, tau_bar / 1000.0)
     candidates = [((h0, 1),)]

@@ -90,14 +90,15 @@ def certify_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant, method,
 
 def bound_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant,
                       n_grid=_bounds.DEFAULT_GRID, sequence_length=1, sequence_grid=24,
-                      search_length=0, search_starts=12, h_min=0.0, seed=0):
+                      search_length=0, search_starts=12, h_min=0.0, seed=0, progress=None):
     """Exact upper bounds for every distinct mode and (k_p, k_d, τ̄).
 
     ``constant_bound`` is the constant-sampling bound (attained at ``h``); periodic
     sequences of up to ``sequence_length`` intervals and, with ``search_length > 1``,
     sequences of long intervals and bursts (:func:`bounds.burst_bound`) are searched
     too; ``upper_bound`` is the smallest rate found, attained by ``worst_sequence``
-    (:func:`bounds.format_sequence`).
+    (:func:`bounds.format_sequence`).  ``progress`` (optional) is called with one
+    line per mode.
 
     Returns
     -------
@@ -116,6 +117,9 @@ def bound_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant,
             rows.append(dict(graph=graph, kp=float(kp), kd=float(kd), tau_bar=float(tau),
                              h_min=float(h_min), variant=variant, mode=i, **{"lambda": lam},
                              **b))
+            if progress:
+                progress(f"mode {i + 1}/{lams.size} lambda = {lam:+.4f}, kp = {kp:g}, "
+                         f"kd = {kd:g}, tau_bar = {tau:g}: bound = {b['upper_bound']:.6g}")
     return rows
 
 

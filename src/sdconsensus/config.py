@@ -1,21 +1,26 @@
 """Validation of the pipeline configuration.
 
-:func:`validate_config` fills the schema's defaults, checks types and ranges with
-JSON Schema, then checks what a schema cannot express (graph specs that build,
-sampling bounds within τ̄, simulated graphs that are also certified).  Every
-problem is reported as one :class:`ConfigError` line naming the key.
+:func:`validate_config` fills the schema's defaults, checks types with JSON Schema,
+checks every number against its domain (a schema node's ``x-domain`` names an entry
+of :data:`sdconsensus.domains.DOMAINS`, the one place where ranges live, shared with
+the command line and the library; any number anywhere must be finite), then checks
+what a schema cannot express (graph specs that parse within the memory budget,
+h_min below every τ̄, sampling bounds within τ̄, sweep chunks with distinct names,
+simulated graphs that are also certified).  Every problem is reported as one
+:class:`ConfigError` line naming the key.
 """
 
 from __future__ import annotations
 
 import copy
+import math
 import pathlib
 
 import jsonschema
 import jsonschema.exceptions
 import yaml
 
-from . import graphs
+from . import domains, graphs
 from .graphs import GraphError, from_spec, slug
 
 
@@ -85,20 +90,59 @@ def validate_config(config, schema) -> dict:
         if e.validator == "additionalProperties":
             msg = msg.replace("Additional properties are not allowed", "unknown key")
         raise ConfigError(f"config key '{_key(e.absolute_path)}': {msg}")
+    _finite_numbers(cfg, [])
     cfg = _expand_ranges(cfg)
+    _domain_checks(cfg, schema, schema, [])
     _semantic_checks(cfg)
     return _sorted(cfg)
 
 
+def _finite_numbers(value, path):
+    """Every number of the config is finite (JSON Schema's bounds let nan through)."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _finite_numbers(v, path + [k])
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            _finite_numbers(v, path + [i])
+    elif isinstance(value, float) and not math.isfinite(value):
+        raise ConfigError(f"config key '{_key(path)}': {value!r} is not a finite number")
+
+
+def _domain_checks(value, schema, root, path):
+    """Check each value under a schema node with ``x-domain`` against that domain."""
+    schema = _resolve(schema, root)
+    kind = schema.get("x-domain")
+    if kind is not None:
+        values = value if isinstance(value, list) else [value]
+        for i, v in enumerate(values):
+            where = _key(path + [i]) if isinstance(value, list) else _key(path)
+            try:
+                domains.check(kind, v, f"config key '{where}'")
+            except domains.DomainError as exc:
+                raise ConfigError(str(exc)) from None
+        return
+    if isinstance(value, dict):
+        props = schema.get("properties", {})
+        extra = schema.get("additionalProperties")
+        for k, v in value.items():
+            sub = props.get(k, extra if isinstance(extra, dict) else None)
+            if sub is not None:
+                _domain_checks(v, sub, root, path + [k])
+
+
 def expand_range(r) -> list:
-    """The values of a ``{start, stop, num, spacing}`` range, rounded to 12 digits."""
+    """The values of a ``{start, stop, num, spacing}`` range, to 12 significant digits.
+
+    (Significant digits, not decimals: a range of small values keeps them.)
+    """
     import numpy as np
 
     if r.get("spacing", "linear") == "log":
         vals = np.geomspace(r["start"], r["stop"], r["num"])
     else:
         vals = np.linspace(r["start"], r["stop"], r["num"])
-    return [float(v) for v in np.unique(np.round(vals, 12))]
+    return sorted({float(f"{v:.12g}") for v in vals})
 
 
 _RANGE_KEYS = ("kp", "kd", "tau_bar", "tau_bars")
@@ -136,12 +180,32 @@ def _semantic_checks(cfg):
             raise ConfigError(f"config key 'graphs.{i}': {spec!r} and {slugs[s]!r} map to "
                               f"the same output name {s!r}")
         slugs[s] = spec
+    from . import sweeps as sweeplib
+
     for name, sweep in cfg["sweeps"].items():
         for i, spec in enumerate(sweep.get("graphs", [])):
             try:
-                graphs.sparse_from_spec(spec)
+                # parsed and budgeted, not built: a sweep's big graphs are built by its jobs
+                graphs.check_spec(spec)
             except GraphError as exc:
                 raise ConfigError(f"config key 'sweeps.{name}.graphs.{i}': {exc}") from None
+        try:
+            sweeplib.chunks(name, sweeplib.resolve(sweep, cfg))
+        except ValueError as exc:
+            raise ConfigError(f"config key 'sweeps.{name}': {exc}") from None
+    h_min = cfg["h_min"]
+    taus = [("tau_bar", cfg["tau_bar"]), ("curves.tau_bar", cfg["curves"]["tau_bar"]),
+            ("curves.tau_bars", cfg["curves"]["tau_bars"]),
+            ("simulation.tau_bar", cfg["simulation"]["tau_bar"])]
+    taus += [(f"sweeps.{n}.tau_bar", sw["tau_bar"]) for n, sw in cfg["sweeps"].items()
+             if "tau_bar" in sw]
+    for key, values in taus:
+        listed = isinstance(values, list)
+        for i, tau in enumerate(values if listed else [values]):
+            if not h_min < tau:
+                where = f"{key}.{i}" if listed else key
+                raise ConfigError(f"config key '{where}': {tau!r} is not above h_min = "
+                                  f"{h_min!r} (every tau_bar must exceed h_min)")
     if cfg["curves"]["graph"] not in cfg["graphs"]:
         raise ConfigError(f"config key 'curves.graph': {cfg['curves']['graph']!r} is not "
                           "listed in graphs")
@@ -161,8 +225,57 @@ def _semantic_checks(cfg):
         raise ConfigError(f"config key 'simulation.sampling.low': {low} exceeds "
                           f"sampling.high = {high}")
     samp["low"], samp["high"] = float(low), float(high)
+    # the evidence's worst sequences hold bursts of intervals max(h_min, tau_bar/1000)
+    burst = min(samp["low"], max(cfg["h_min"], tau / 1000))
+    for key, horizon, shortest in (("simulation.horizon", sim["horizon"], samp["low"]),
+                                   ("evidence.horizon", cfg["evidence"]["horizon"], burst)):
+        try:
+            domains.check("sampling_instants", horizon / shortest,
+                          f"config key '{key}' (sampling instants of one run)")
+        except domains.DomainError as exc:
+            raise ConfigError(str(exc)) from None
     for key in ("x", "v"):
         lo, hi = sim["initial"][key]
         if lo > hi:
             raise ConfigError(f"config key 'simulation.initial.{key}': lower end {lo} "
                               f"exceeds upper end {hi}")
+
+
+def key_table(schema) -> str:
+    """Every key of the configuration, as a Markdown table (the README's is this).
+
+    Rows follow the schema: dotted key, what it means (the schema's description), default.
+    """
+    rows = []
+
+    def fmt(value):
+        if isinstance(value, dict) and not value:
+            return "`{}`"
+        text = yaml.safe_dump(value, default_flow_style=True, width=1000).strip()
+        text = text.removesuffix("...").strip()
+        return f"`{text}`"
+
+    def walk(node, prefix):
+        node = _resolve(node, schema)
+        props = node.get("properties")
+        if node.get("type") == "object" and props:
+            for key, sub in props.items():
+                walk(sub, f"{prefix}{key}.")
+            return
+        extra = node.get("additionalProperties")
+        if node.get("type") == "object" and isinstance(extra, dict):
+            walk(extra, f"{prefix}<name>.")
+            return
+        desc = " ".join(str(node.get("description", "")).split())
+        if not desc and "oneOf" in node:
+            desc = " ".join(str(_resolve(node["oneOf"][0], schema).get("description", ""))
+                            .split())
+        if "x-domain" in node:
+            desc = f"{desc} Domain {domains.DOMAINS[node['x-domain']].describe()}."
+        default = fmt(node["default"]) if "default" in node else "(none)"
+        desc = desc.replace("|", "\\|")
+        rows.append(f"| `{prefix[:-1]}` | {desc} | {default} |")
+
+    for key, sub in schema["properties"].items():
+        walk(sub, f"{key}.")
+    return "\n".join(["| key | meaning | default |", "|---|---|---|"] + rows) + "\n"

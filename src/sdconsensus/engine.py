@@ -46,6 +46,10 @@ log = logging.getLogger(__name__)
 DEFAULT_MARGIN = 1e-7
 #: default solver chain after the primary backend: Clarabel without equilibration, SCS
 DEFAULT_FALLBACK = ("clarabel-noeq", "SCS")
+#: options of a fallback solver: a first-order solver on an ill-conditioned problem
+#: (huge gains) would otherwise iterate for minutes before giving up; a bounded
+#: attempt that fails is "not certified", as any failure is
+FALLBACK_OPTIONS = {"SCS": {"max_iters": 4000, "time_limit_secs": 2.0}}
 
 
 class Batch(np.ndarray):
@@ -482,7 +486,7 @@ class AffineConicProgram:
             par.value = p
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            prob.solve(solver=solver)
+            prob.solve(solver=solver, **FALLBACK_OPTIONS.get(solver, {}))
         if prob.status != cp.OPTIMAL or z.value is None:
             return Solution(str(prob.status), None, None, f"cvxpy:{solver}")
         return Solution("optimal", np.asarray(z.value[:-1]), float(z.value[-1]),
@@ -553,6 +557,10 @@ class Test:
     slope: float | None = None  # dt*/dα from the solver's duals, where known
 
 
+#: the finest tolerance of :func:`max_alpha`, in float spacings of its bracket
+TOL_SPACINGS = 64
+
+
 def max_alpha(test, hi, tol, *, lo=0.0, margin=DEFAULT_MARGIN, probe=True, lam=None):
     """Largest certified α in ``[lo, hi)``.
 
@@ -574,7 +582,9 @@ def max_alpha(test, hi, tol, *, lo=0.0, margin=DEFAULT_MARGIN, probe=True, lam=N
     hi : float
         Top of the bracket; nothing at or above it is tried.
     tol : float
-        The search stops when ``hi − lo ≤ tol``.
+        The search stops when ``hi − lo ≤ tol``.  A tolerance below
+        :data:`TOL_SPACINGS` float spacings of the bracket could never be met (the
+        bracket stops shrinking there): it is raised to that floor.
     lo : float
         Bottom of the bracket, tried right after the probe.
     margin : float
@@ -589,8 +599,11 @@ def max_alpha(test, hi, tol, *, lo=0.0, margin=DEFAULT_MARGIN, probe=True, lam=N
         is conservative even where feasibility is not monotone in α.  If the bottom of
         the bracket is infeasible (not a solver failure), nothing is certified.
     """
+    if not (np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol: {tol!r} must be a finite number > 0")
     if not np.isfinite(hi) or not hi > lo:
         hi = lo
+    tol = max(float(tol), TOL_SPACINGS * np.spacing(max(abs(lo), abs(hi), 1.0)))
     solves = failures = 0
     accepted = []
 

@@ -11,6 +11,8 @@ result.  ``supports_vertices`` says whether one certificate can cover an interva
 
 from __future__ import annotations
 
+import numpy as np
+
 from .engine import DEFAULT_FALLBACK, DEFAULT_MARGIN
 from .lifted import DEFAULT_CELLS, LiftedFamily
 from .lmi import DerivedLMI, PrintedLMI
@@ -53,9 +55,37 @@ def make(method, A, B, tau_bar, *, margin=DEFAULT_MARGIN, backend="clarabel",
         Smallest admissible interval (s).  The lifted and polar families prove their
         condition on ``[h_min, τ̄]`` only; the LMI families' argument covers every
         interval in ``(0, τ̄]``, which includes ``[h_min, τ̄]``, so they ignore it.
+
+    Raises
+    ------
+    sdconsensus.domains.DomainError
+        (a ``ValueError``) for a value outside its domain (:data:`domains.DOMAINS`):
+        τ̄, h_min, the margin, ``cells``, ``order``, the size of ``A`` and its entries.
     """
+    from . import domains
+
     if method not in FAMILIES:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    tau_bar = domains.check("tau_bar", tau_bar, "tau_bar")
+    h_min = domains.check("h_min", h_min, "h_min")
+    if not h_min < tau_bar:
+        raise domains.DomainError(f"h_min: {h_min!r} is not below tau_bar = {tau_bar!r}")
+    margin = domains.check("margin", margin, "margin")
+    A, B = np.asarray(A, float), np.asarray(B, float)
+    if A.ndim != 2 or A.shape[0] != A.shape[1] or B.shape != A.shape:
+        raise domains.DomainError(f"A and B: shapes {A.shape} and {B.shape}, expected two "
+                                  "square matrices of one size")
+    domains.check("matrix_size", A.shape[0], "size of A")
+    for name, M in (("A", A), ("B", B)):
+        bad = M[~((domains.DOMAINS["matrix_entry"].lo <= M)
+                  & (domains.DOMAINS["matrix_entry"].hi >= M))]
+        if bad.size:
+            domains.check("matrix_entry", bad[0], f"entry of {name}")
+    domains.check_growth(A, tau_bar)
+    if cells is not None:
+        cells = domains.check("cells", cells, "cells")
+    if order is not None:
+        order = domains.check("order", order, "order")
     cls = FAMILIES[method]
     options = {"cells": cells or DEFAULT_CELLS, "order": order or DEFAULT_ORDER,
                "h_min": float(h_min)}

@@ -33,8 +33,64 @@ def _style(style):
     return s
 
 
+class FigureLayoutWarning(UserWarning):
+    """A label, legend or title of a figure is cut off by its canvas or overlaps another."""
+
+
+def _texts(fig):
+    """(description, artist) of every text a reader needs: titles, labels, ticks, legends."""
+    out = [("suptitle", fig._suptitle)] if fig._suptitle is not None else []
+    out += [(f"figure legend {k}", leg) for k, leg in enumerate(fig.legends)]
+    for k, ax in enumerate(fig.axes):
+        name = f"axes {k} ({ax.get_title() or ax.get_label()})"
+        out += [(f"{name} title", ax.title), (f"{name} x label", ax.xaxis.label),
+                (f"{name} y label", ax.yaxis.label)]
+        if ax.get_legend() is not None:
+            out.append((f"{name} legend", ax.get_legend()))
+    return out
+
+
+def layout_problems(fig, tol=1.0):
+    """What a reader of the saved canvas would miss, as one line per problem.
+
+    A title, axis label or legend (every entry of it) that reaches outside the canvas,
+    and tick labels of one axis that overlap each other, as matplotlib's renderer places
+    them (the figure is drawn).  ``tol`` is in pixels at the figure's dpi.
+    """
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    W, H = fig.bbox.width, fig.bbox.height
+    problems = []
+    for name, art in _texts(fig):
+        if not art.get_visible() or (hasattr(art, "get_text") and not art.get_text()):
+            continue
+        e = art.get_window_extent(r)
+        if e.x0 < -tol or e.y0 < -tol or e.x1 > W + tol or e.y1 > H + tol:
+            problems.append(f"{name} lies outside the canvas ({e.x0:.0f}, {e.y0:.0f}, "
+                            f"{e.x1:.0f}, {e.y1:.0f}) of {W:.0f}x{H:.0f} px")
+    for k, ax in enumerate(fig.axes):
+        for axis in (ax.xaxis, ax.yaxis):
+            boxes = [t.get_window_extent(r) for t in axis.get_ticklabels()
+                     if t.get_visible() and t.get_text()]
+            for a, b in zip(boxes, boxes[1:], strict=False):
+                if a.overlaps(b) and min(a.x1, b.x1) - max(a.x0, b.x0) > tol \
+                        and min(a.y1, b.y1) - max(a.y0, b.y0) > tol:
+                    problems.append(f"axes {k} ({ax.get_title()}): tick labels overlap on "
+                                    f"the {axis.axis_name} axis")
+                    break
+    return problems
+
+
 def save(fig, paths, dpi=150):
-    """Save ``fig`` to every path (suffix picks the format), atomically, then close it."""
+    """Save ``fig`` to every path (suffix picks the format), atomically, then close it.
+
+    A :class:`FigureLayoutWarning` names every text of the figure that the canvas cuts
+    off or that overlaps another (see :func:`layout_problems`).
+    """
+    import warnings
+
+    for problem in layout_problems(fig):
+        warnings.warn(problem, FigureLayoutWarning, stacklevel=2)
     for p in paths:
         with atomic_path(p) as tmp:
             fig.savefig(tmp, dpi=dpi, metadata=_METADATA.get(tmp.suffix, {}))
@@ -57,8 +113,18 @@ def _legend(fig, ax, n):
         for a in fig.axes:
             for h, lab in zip(*a.get_legend_handles_labels(), strict=True):
                 seen.setdefault(lab, h)
-        fig.legend(list(seen.values()), list(seen), ncol=min(len(seen), 3), fontsize="small",
-                   loc="outside lower center", frameon=False)
+        _fitting_legend(fig, list(seen.values()), list(seen), 3)
+
+
+def _fitting_legend(fig, handles, labels, ncol):
+    """A legend below the panels in as many columns (at most ``ncol``) as the width holds."""
+    r = fig.canvas.get_renderer()
+    for k in range(min(ncol, len(labels)), 0, -1):
+        leg = fig.legend(handles, labels, ncol=k, fontsize="small", loc="outside lower center",
+                         frameon=False)
+        if k == 1 or leg.get_window_extent(r).width <= fig.bbox.width - 4:
+            return leg
+        leg.remove()
 
 
 def states_figure(sim, title, paths, style=None):
@@ -92,10 +158,15 @@ def held_figure(sim, title, paths, style=None):
                                    layout="constrained")
     t = sim["t_samples"]
     n = sim["x_held"].shape[1]
+    # agents whose held values coincide (all reach 0) would hide each other: the first
+    # agents are drawn widest, the later ones narrower and dashed on top of them
+    dashes = ["-", "--", "-.", ":"]
     for i, c in enumerate(_agent_colors(n)):
-        ax1.step(t, sim["x_held"][:, i], where="post", color=c, lw=1.0, label=f"agent {i + 1}")
-        ax2.step(t, sim["v_held"][:, i], where="post", color=c, lw=1.0, label=f"agent {i + 1}")
-    title = f"{title}, {len(t) - 1} sampling instants)"
+        kw = dict(where="post", color=c, lw=max(2.6 - 0.35 * i, 0.7), ls=dashes[i % 4],
+                  label=f"agent {i + 1}")
+        ax1.step(t, sim["x_held"][:, i], **kw)
+        ax2.step(t, sim["v_held"][:, i], **kw)
+    title = f"{title}: {len(t) - 1} sampling instants"
     ax1.set_ylabel("sent position $x_i(t_k)$ (m)")
     ax2.set_ylabel("sent velocity $v_i(t_k)$ (m/s)")
     ax2.set_xlabel("time $t$ (s)")
@@ -209,11 +280,11 @@ def pd_concat(frames):
     return pd.concat(frames, ignore_index=True)
 
 
-def _mark_uncertified(ax, x, alpha, method):
+def _mark_uncertified(ax, x, alpha, method, color=None):
     """Crosses on the axis where ``method`` certified nothing: a gap is never silent."""
     miss = np.asarray(pd_isna_array(alpha))
     if miss.any():
-        color = _METHOD_STYLE.get(method, {}).get("color")
+        color = color or _METHOD_STYLE.get(method, {}).get("color")
         ax.plot(np.asarray(x, float)[miss], np.zeros(miss.sum()), ls="none", marker="x",
                 ms=4, color=color, clip_on=False, zorder=4,
                 label=f"{method}: not certified")
@@ -229,69 +300,51 @@ def _pick(values, preferred):
 
 
 def sweep_figure(df, kind, title, paths, style=None):
-    """Figure of one sweep table.
+    """Figure of one sweep table; every graph of the sweep is drawn.
 
-    ``tau``: α against τ̄ per method with the exact bound, one panel per variant;
-    ``gains``: heat map of α over (k_p, k_d), a column per variant and a row per
-    method, the paper's point (1, 2) marked; ``size``: α against the number of agents,
-    a line per family and method, one panel per variant.  Other swept values are
-    held at the paper's where present, else at their first value.
+    ``tau``: network α against τ̄, one panel per variant, a line per (graph, method)
+    and the bound (constant sampling) of each graph dotted; ``gains``: heat maps of α
+    over the swept (k_p, k_d) grid, one row per (graph, method) and one column per
+    variant, each swept value one cell, with the value written in it, "not certified"
+    and "unstable" (a negative bound) told apart, the best gains and the paper's
+    (1, 2) marked; ``size``: α against the number of agents, a line per family and
+    method.  Values not on an axis are held at the paper's (k_p = 1, k_d = 2,
+    τ̄ = 1 s) where swept, else at the first value; the titles say which.
     """
     s = _style(style)
     variants = [v for v in ("full", "position") if v in set(df["variant"])]
-    methods = sorted(set(df["method"]))
     if kind == "gains":
-        sub = df[(df["graph"] == df["graph"].iloc[0])
-                 & (df["tau_bar"] == _pick(df["tau_bar"], 1.0))]
-        kps, kds = sorted(set(sub["kp"])), sorted(set(sub["kd"]))
-        fig, axes = plt.subplots(len(methods), len(variants), squeeze=False,
-                                 figsize=(s["width"], max(2.6, 2.4 * len(methods))),
-                                 layout="constrained")
-        vmax = np.nanmax(sub["alpha"].to_numpy(float)) if sub["alpha"].notna().any() else 1.0
-        for i, method in enumerate(methods):
-            for j, variant in enumerate(variants):
-                ax = axes[i, j]
-                g = sub[(sub["method"] == method) & (sub["variant"] == variant)]
-                Z = np.full((len(kds), len(kps)), np.nan)
-                for r in g.itertuples(index=False):
-                    Z[kds.index(r.kd), kps.index(r.kp)] = np.nan if pd_isna(r.alpha) else r.alpha
-                im = ax.pcolormesh(_edges(kps), _edges(kds), Z, cmap="viridis", vmin=0,
-                                   vmax=vmax, shading="flat")
-                ax.grid(False)
-                if kps[0] <= 1.0 <= kps[-1] and kds[0] <= 2.0 <= kds[-1]:
-                    ax.plot([1.0], [2.0], marker="*", ms=12, color="w", mec="k",
-                            label="paper's gains")
-                ax.set_title(f"{variant}, {method}", fontsize="medium")
-                ax.set_xlabel("$k_p$")
-                ax.set_ylabel("$k_d$")
-        fig.colorbar(im, ax=axes, label=r"certified $\alpha$ (1/s); blank: not certified",
-                     shrink=0.8)
-        fig.suptitle(title)
-        handles, labels = axes[0, 0].get_legend_handles_labels()
-        if handles:
-            fig.legend(handles, labels, loc="outside lower center", frameon=False,
-                       fontsize="small")
-        save(fig, paths, s["dpi"])
+        _gains_figure(df, variants, title, paths, s)
         return
     fig, axes = plt.subplots(len(variants), 1, sharex=True, squeeze=False,
                              figsize=(s["width"], s["height"]), layout="constrained")
     kp, kd = _pick(df["kp"], 1.0), _pick(df["kd"], 2.0)
     sub = df[(df["kp"] == kp) & (df["kd"] == kd)]
+    held = f"$k_p = {kp:g}$, $k_d = {kd:g}$"
+    graphs_ = sorted(set(sub["graph"]))
+    colors = {g: plt.get_cmap("tab10")(k % 10) for k, g in enumerate(graphs_)}
+    styles = {"printed": "--", "derived": "-", "lifted": "-.", "polar": ":"}
     for ax, variant in zip(axes[:, 0], variants, strict=True):
         g = sub[sub["variant"] == variant]
         if kind == "tau":
-            g = g[g["graph"] == g["graph"].iloc[0]] if len(g) else g
-            b = g.drop_duplicates("tau_bar").sort_values("tau_bar")
-            ax.plot(b["tau_bar"], b["upper_bound"], color="k", lw=1.4,
-                    label="upper bound (constant sampling)")
-            for method, gm in g.groupby("method", sort=True):
-                gm = gm.sort_values("tau_bar")
-                ax.plot(gm["tau_bar"], gm["alpha"], ms=3.5, lw=1.1, label=method,
-                        **_METHOD_STYLE.get(method, {}))
-                _mark_uncertified(ax, gm["tau_bar"], gm["alpha"], method)
+            for graph in graphs_:
+                gg = g[g["graph"] == graph]
+                b = gg.drop_duplicates("tau_bar").sort_values("tau_bar")
+                ax.plot(b["tau_bar"], b["upper_bound"], color=colors[graph], lw=0.9, ls=":",
+                        label=f"{graph}: bound (constant sampling)")
+                for method, gm in gg.groupby("method", sort=True):
+                    gm = gm.sort_values("tau_bar")
+                    st = _METHOD_STYLE.get(method, {})
+                    ax.plot(gm["tau_bar"], gm["alpha"], ms=3.5, lw=1.1, color=colors[graph],
+                            ls=styles.get(method, "-"), marker=st.get("marker"),
+                            label=f"{graph}, {method}")
+                    _mark_uncertified(ax, gm["tau_bar"], gm["alpha"], f"{graph}, {method}",
+                                      color=colors[graph])
             ax.set_xlabel(r"maximal sampling interval $\bar\tau$ (s)")
         else:
-            g = g[g["tau_bar"] == _pick(g["tau_bar"], 1.0)] if len(g) else g
+            tau = _pick(g["tau_bar"], 1.0) if len(g) else 1.0
+            held = f"$k_p = {kp:g}$, $k_d = {kd:g}$, $\\bar\\tau = {tau:g}$ s"
+            g = g[g["tau_bar"] == tau] if len(g) else g
             for k, ((fam, method), gm) in enumerate(g.groupby(["family", "method"], sort=True)):
                 gm = gm.sort_values("n")
                 st = dict(_METHOD_STYLE.get(method, {}))
@@ -304,22 +357,100 @@ def sweep_figure(df, kind, title, paths, style=None):
         ax.set_ylabel(r"decay rate $\alpha$ (1/s)")
         ax.set_title(f"{variant} protocol", fontsize="medium")
         ax.set_ylim(bottom=0)
-    fig.suptitle(title)
-    _legend(fig, axes[0, 0], 6)
+    fig.suptitle(f"{title} ({held})")
+    _legend(fig, axes[0, 0], 12)
     save(fig, paths, s["dpi"])
+
+
+def _gains_figure(df, variants, title, paths, s):
+    from matplotlib import patheffects
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch, Rectangle
+
+    tau = _pick(df["tau_bar"], 1.0)
+    sub = df[df["tau_bar"] == tau]
+    rows = sorted({(g, m) for g, m in zip(sub["graph"], sub["method"], strict=True)})
+    kps, kds = sorted(set(sub["kp"])), sorted(set(sub["kd"]))
+    fig, axes = plt.subplots(len(rows), len(variants), squeeze=False,
+                             figsize=(s["width"], max(3.0, 2.9 * len(rows)) + 0.6),
+                             layout="constrained")
+    finite = sub["alpha"].to_numpy(float)
+    vmax = np.nanmax(finite) if np.isfinite(finite).any() else 1.0
+    cells = []
+    for i, (graph, method) in enumerate(rows):
+        for j, variant in enumerate(variants):
+            ax = axes[i, j]
+            g = sub[(sub["graph"] == graph) & (sub["method"] == method)
+                    & (sub["variant"] == variant)]
+            Z = np.full((len(kds), len(kps)), np.nan)
+            unstable = np.zeros_like(Z, bool)
+            for r in g.itertuples(index=False):
+                a, b = kds.index(r.kd), kps.index(r.kp)
+                if not pd_isna(r.alpha):
+                    Z[a, b] = r.alpha
+                elif r.upper_bound < 0:
+                    unstable[a, b] = True
+            ax.imshow(np.where(np.isnan(Z) & ~unstable, 1.0, np.nan), origin="lower",
+                      cmap=ListedColormap(["0.85"]), vmin=0, vmax=1, aspect="auto")
+            ax.imshow(np.where(unstable, 1.0, np.nan), origin="lower",
+                      cmap=ListedColormap(["#5b1a1a"]), vmin=0, vmax=1, aspect="auto")
+            im = ax.imshow(Z, origin="lower", cmap="viridis", vmin=0, vmax=vmax,
+                           aspect="auto")
+            cells.append((ax, Z))
+            # outlines, not markers, so that the value in the cell stays readable
+            if np.isfinite(Z).any():
+                a, b = np.unravel_index(np.nanargmax(Z), Z.shape)
+                ax.add_patch(Rectangle((b - 0.5, a - 0.5), 1, 1, fill=False, lw=2.2,
+                                       ec="tab:orange", zorder=5, label="best certified gains"))
+            if 1.0 in kps and 2.0 in kds:
+                ax.add_patch(Rectangle((kps.index(1.0) - 0.5, kds.index(2.0) - 0.5), 1, 1,
+                                       fill=False, lw=1.4, ec="w", ls="--", zorder=6,
+                                       label="paper's gains (1, 2)",
+                                       path_effects=[patheffects.withStroke(linewidth=2.6,
+                                                                            foreground="k")]))
+            ax.grid(False)
+            ax.set_xticks(range(len(kps)), [f"{x:.3g}" for x in kps], rotation=90,
+                          fontsize="x-small")
+            ax.set_yticks(range(len(kds)), [f"{x:.3g}" for x in kds], fontsize="x-small")
+            ax.set_xlabel("$k_p$")
+            ax.set_ylabel("$k_d$")
+            ax.set_title(f"{graph}, {variant}, {method}", fontsize="medium")
+    fig.colorbar(im, ax=axes, label=r"certified $\alpha$ (1/s)", shrink=0.8)
+    fig.suptitle(f"{title} ($\\bar\\tau = {tau:g}$ s)")
+    _cell_values(fig, cells, vmax)
+    handles, labels = [], []
+    for ax in axes.ravel():
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    handles += [Patch(color="0.85"), Patch(color="#5b1a1a")]
+    labels += ["not certified", "unstable (a negative upper bound)"]
+    _fitting_legend(fig, handles, labels, 2)
+    save(fig, paths, s["dpi"])
+
+
+def _cell_values(fig, cells, vmax):
+    """Write each certified value in its cell, in the largest font the cells hold.
+
+    The font follows the cells' size on the laid-out canvas; below 3.5 pt (a large grid
+    on a small figure) the colour alone carries the value.
+    """
+    fig.canvas.draw()
+    for ax, Z in cells:
+        box = ax.get_window_extent()
+        w = box.width * 72 / fig.dpi / Z.shape[1]
+        h = box.height * 72 / fig.dpi / Z.shape[0]
+        size = min(w / 2.6, h * 0.7, 7.0)
+        if size < 3.5:
+            continue
+        for a, b in zip(*np.nonzero(np.isfinite(Z)), strict=True):
+            ax.text(b, a, f"{Z[a, b]:.2f}", ha="center", va="center", fontsize=size,
+                    color="w" if Z[a, b] < 0.6 * vmax else "k")
 
 
 def pd_isna(x):
     return x is None or (isinstance(x, float) and np.isnan(x))
-
-
-def _edges(v):
-    """Cell edges around grid values (midpoints inside, half a step beyond the ends)."""
-    v = np.asarray(v, float)
-    if v.size == 1:
-        return np.array([v[0] - 0.5, v[0] + 0.5])
-    mid = 0.5 * (v[1:] + v[:-1])
-    return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
 
 
 def decay_figure(decay, certs, paths, style=None):
@@ -327,14 +458,16 @@ def decay_figure(decay, certs, paths, style=None):
     s = _style(style)
     variants = [v for v in ("full", "position") if v in set(decay["variant"])]
     fig, axes = plt.subplots(1, len(variants), squeeze=False, sharey=True,
-                             figsize=(s["width"], 0.7 * s["height"]), layout="constrained")
+                             figsize=(s["width"], 0.8 * s["height"]), layout="constrained")
     laws = ["uniform", "periodic", "worst"]
+    ticks = ["uniform", r"periodic $\bar\tau$", "worst seq."]
     for ax, variant in zip(axes[0], variants, strict=True):
         d = decay[decay["variant"] == variant]
         for i, law in enumerate(laws):
             r = d[d["law"] == law]["rate"].to_numpy(float)
             ax.scatter(np.full(r.size, i) + np.linspace(-0.15, 0.15, max(r.size, 1))[:r.size],
-                       r, s=14, color="0.3", zorder=3, label="empirical rate" if i == 0 else None)
+                       r, s=16, marker="o", color="0.2", zorder=5,
+                       label="empirical rate (one run)")
         g = d.iloc[0]
         c = certs[(certs["graph"] == g["graph"]) & (certs["kp"] == g["kp"])
                   & (certs["kd"] == g["kd"]) & (certs["tau_bar"] == g["tau_bar"])
@@ -346,12 +479,13 @@ def decay_figure(decay, certs, paths, style=None):
                     st = _METHOD_STYLE.get(r.method, {})
                     ax.axhline(r.alpha, color=st.get("color"), ls=st.get("ls", "-"), lw=1.1,
                                label=f"{r.method} certificate")
-        ax.set_xticks(range(len(laws)), ["uniform", r"periodic $\bar\tau$", "worst sequence"])
+        ax.set_xticks(range(len(laws)), ticks, fontsize="small")
         ax.set_title(f"{variant} protocol", fontsize="medium")
         ax.set_xlim(-0.5, len(laws) - 0.5)
+        ax.set_xlabel("sampling law")
     axes[0, 0].set_ylabel(r"decay rate (1/s)")
     fig.suptitle("Decay of the disagreement: simulation against certificates")
-    _legend(fig, axes[0, 0], 6)
+    _legend(fig, axes[0, 0], 12)
     save(fig, paths, s["dpi"])
 
 
@@ -369,6 +503,7 @@ def beta_figure(kp, kd, tau_bar, paths, style=None):
     ax.set_xlabel("sampling interval $h$ (s)")
     ax.set_ylabel(r"$|\beta(h)|$")
     ax.set_ylim(0, 1.05)
-    ax.set_title(f"Consensus mode: velocity factor per interval, k_p = {kp:g}, k_d = {kd:g}")
+    ax.set_title(f"Consensus mode: velocity factor per interval, $k_p = {kp:g}$, "
+                 f"$k_d = {kd:g}$")
     ax.legend(loc="lower left")
     save(fig, paths, s["dpi"])

@@ -107,12 +107,89 @@ def slug(spec: str) -> str:
 
 
 def _count(spec: str, arg: str, minimum: int) -> int:
-    if not re.fullmatch(r"\d+", arg):
+    if not re.fullmatch(r"[0-9]+", arg):  # ASCII digits only: int() reads ٣ as 3
         raise GraphError(f"graph {spec!r}: size {arg!r} is not a whole number")
     n = int(arg)
     if n < minimum:
         raise GraphError(f"graph {spec!r}: needs at least {minimum} nodes, got {n}")
+    from .domains import DOMAINS
+
+    if n > DOMAINS["graph_nodes"].hi:
+        raise GraphError(f"graph {spec!r}: {n:,} nodes is over the limit of "
+                         f"{DOMAINS['graph_nodes'].hi:,.0f} agents")
     return n
+
+
+#: the graph families, as the command line's help and the errors list them
+SPEC_HELP = ("paper, ring:N, path:N, star:N, complete:N, grid:RxC, file:PATH, "
+             "erdos_renyi:N:P:SEED, geometric:N:R:SEED, barabasi_albert:N:M:SEED, "
+             "watts_strogatz:N:K:P:SEED")
+
+
+def estimated_size(spec: str):
+    """``(nodes, expected edges)`` of a spec without building it (for the budgets)."""
+    spec = spec.strip()
+    fam, _, arg = spec.partition(":")
+    if fam == "paper" and not arg:
+        return 6, 8
+    if fam == "file":
+        return 0, 0  # a file's size is what it is: read, then checked
+    if fam == "grid":
+        m = re.fullmatch(r"([0-9]+)x([0-9]+)", arg)
+        if not m:
+            return 0, 0
+        r, c = int(m.group(1)), int(m.group(2))
+        return r * c, 2 * r * c
+    parts = arg.split(":")
+    if not parts or not re.fullmatch(r"[0-9]+", parts[0]):
+        return 0, 0
+    n = int(parts[0])
+    try:
+        nums = [float(x) for x in parts[1:-1]]
+    except ValueError:
+        return n, 0
+    if not all(np.isfinite(nums)):
+        return n, 0  # refused by the parser, with its own message
+    edges = {"ring": n, "path": n, "star": n, "complete": n * (n - 1) / 2}.get(fam)
+    if edges is None and nums:
+        x = nums[0]
+        edges = {"erdos_renyi": n * (n - 1) / 2 * x, "geometric": n * n * np.pi * x * x / 2,
+                 "barabasi_albert": n * x, "watts_strogatz": n * x / 2}.get(fam, 0)
+    return n, edges or 0
+
+
+def check_budget(spec: str, dense: bool):
+    """Refuse, in one line, a graph whose construction would exceed the memory budget.
+
+    A dense graph holds a few ``n × n`` matrices (adjacency, W, eigenvectors); a sparse
+    one from networkx costs a few hundred bytes per edge.
+    """
+    from .domains import DENSE_LIMIT, DOMAINS, DomainError, check_memory
+
+    n, edges = estimated_size(spec)
+    if n > DOMAINS["graph_nodes"].hi:
+        raise GraphError(f"graph {spec!r}: {n:,} nodes is over the limit of "
+                         f"{DOMAINS['graph_nodes'].hi:,.0f} agents")
+    try:
+        if dense:
+            check_memory(4 * 8.0 * n * n, f"graph {spec!r} ({n:,} nodes, dense)",
+                         f"graphs over {DENSE_LIMIT} nodes are handled sparsely by sweeps")
+        check_memory(400.0 * edges + 200.0 * n, f"graph {spec!r} (about {edges:,.0f} edges)",
+                     "use a smaller or sparser graph")
+        if family(spec) == "erdos_renyi":
+            # networkx draws one coin per pair of nodes, at about 2e7 pairs a second
+            seconds = n * (n - 1) / 2 / 2e7
+            if seconds > BUILD_SECONDS:
+                raise DomainError(f"graph {spec!r}: drawing its {n * (n - 1) / 2:.3g} pairs "
+                                  f"would take about {seconds:.3g} s, over {BUILD_SECONDS:g} s; "
+                                  "geometric, watts_strogatz and barabasi_albert build in "
+                                  "time linear in N")
+    except DomainError as exc:
+        raise GraphError(str(exc)) from None
+
+
+#: seconds a random graph's construction may take before it is refused
+BUILD_SECONDS = 120.0
 
 
 def _nx():
@@ -140,8 +217,15 @@ def _random_graph(spec):
     """Sparse adjacency of a seeded random family member."""
     import networkx as nx
 
+    fam, n, args, seed = _parse_random(spec)
+    G = RANDOM_FAMILIES[fam][1](n, args, seed)
+    return nx.to_scipy_sparse_array(G, nodelist=range(n), format="csr", dtype=float)
+
+
+def _parse_random(spec):
+    """``(family, N, arguments, seed)`` of a random family's spec, checked."""
     fam, *parts = spec.split(":")
-    kinds, build = RANDOM_FAMILIES[fam]
+    kinds = RANDOM_FAMILIES[fam][0]
     if len(parts) != len(kinds) + 2:
         names = {"erdos_renyi": "N:P:SEED", "geometric": "N:R:SEED",
                  "barabasi_albert": "N:M:SEED", "watts_strogatz": "N:K:P:SEED"}[fam]
@@ -150,11 +234,13 @@ def _random_graph(spec):
     args = []
     for kind, text in zip(kinds, parts[1:-1], strict=True):
         try:
+            if not re.fullmatch(r"[0-9.eE+-]+", text):  # ASCII only, and no inf or nan
+                raise ValueError(text)
             args.append(int(text) if kind == "i" else float(text))
         except ValueError:
             raise GraphError(f"graph {spec!r}: {text!r} is not a "
                              f"{'whole number' if kind == 'i' else 'number'}") from None
-    if not re.fullmatch(r"\d+", parts[-1]):
+    if not re.fullmatch(r"[0-9]+", parts[-1]):
         raise GraphError(f"graph {spec!r}: seed {parts[-1]!r} is not a whole number")
     seed = int(parts[-1])
     if fam in ("erdos_renyi", "watts_strogatz") and not 0 <= args[-1] <= 1:
@@ -165,8 +251,30 @@ def _random_graph(spec):
         raise GraphError(f"graph {spec!r}: M must satisfy 1 <= M < N")
     if fam == "watts_strogatz" and not (2 <= args[0] < n):
         raise GraphError(f"graph {spec!r}: K must satisfy 2 <= K < N")
-    G = build(n, args, seed)
-    return nx.to_scipy_sparse_array(G, nodelist=range(n), format="csr", dtype=float)
+    return fam, n, args, seed
+
+
+def check_spec(spec: str) -> str:
+    """Check a spec without building a large graph: syntax, size limit and budget.
+
+    A graph up to :data:`domains.DENSE_LIMIT` nodes is built and validated (connected,
+    symmetric); a larger one is parsed and budgeted only, so that validating a
+    configuration never waits for a big graph (its job builds and validates it).
+    Returns the stripped spec.
+    """
+    from .domains import DENSE_LIMIT
+
+    spec = _checked_spec(spec)
+    check_budget(spec, dense=False)
+    n, _ = estimated_size(spec)
+    fam, _, arg = spec.partition(":")
+    if n <= DENSE_LIMIT:
+        sparse_from_spec(spec)
+    elif fam in RANDOM_FAMILIES:
+        _parse_random(spec)
+    elif fam in ("ring", "path", "star", "complete"):
+        _count(spec, arg, 2)
+    return spec
 
 
 def _family(spec: str) -> np.ndarray:
@@ -176,12 +284,11 @@ def _family(spec: str) -> np.ndarray:
     if fam == "paper" and not arg:
         return np.array(paper_adjacency())
     if not arg:
-        raise GraphError(f"graph {spec!r}: unknown name (expected paper, ring:N, path:N, "
-                         "star:N, complete:N, grid:RxC or file:PATH)")
+        raise GraphError(f"graph {spec!r}: unknown name (expected {SPEC_HELP})")
     if fam == "file":
         return read_adjacency_csv(arg)
     if fam == "grid":
-        m = re.fullmatch(r"(\d+)x(\d+)", arg)
+        m = re.fullmatch(r"([0-9]+)x([0-9]+)", arg)
         if not m:
             raise GraphError(f"graph {spec!r}: grid size must be RxC, e.g. grid:3x4")
         r, c = int(m.group(1)), int(m.group(2))
@@ -190,8 +297,7 @@ def _family(spec: str) -> np.ndarray:
         return _grid(r, c)
     minimum = {"ring": 3, "path": 2, "star": 2, "complete": 2}
     if fam not in minimum:
-        raise GraphError(f"graph {spec!r}: unknown family {fam!r} (expected ring, path, "
-                         "star, complete, grid, file, " + ", ".join(RANDOM_FAMILIES) + ")")
+        raise GraphError(f"graph {spec!r}: unknown family {fam!r} (expected {SPEC_HELP})")
     n = _count(spec, arg, minimum[fam])
     adj = np.zeros((n, n))
     if fam == "ring":
@@ -223,11 +329,26 @@ def _grid(r: int, c: int) -> np.ndarray:
 
 def read_adjacency_csv(path) -> np.ndarray:
     """Read a 0/1 adjacency matrix from a CSV file (comma-separated, no header)."""
+    import warnings
+
+    from .domains import DomainError, check_memory
+
     p = pathlib.Path(path)
     if not p.is_file():
         raise GraphError(f"adjacency file {str(path)!r} does not exist")
+    size = p.stat().st_size
     try:
-        adj = np.loadtxt(p, delimiter=",", ndmin=2)
+        # at least two bytes of text per entry ("0,"), eight in memory, a few copies
+        check_memory(4 * 8 * size / 2, f"adjacency file {str(path)!r} ({size:,} bytes)",
+                     "a graph that large is better given as a family spec")
+    except DomainError as exc:
+        raise GraphError(str(exc)) from None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # an empty file warns, then reads as (0, 1)
+            adj = np.loadtxt(p, delimiter=",", ndmin=2)
+    except UserWarning:
+        raise GraphError(f"adjacency file {str(path)!r} holds no numbers") from None
     except ValueError as exc:
         raise GraphError(f"adjacency file {str(path)!r} is not a numeric CSV: "
                          f"{str(exc).splitlines()[0]}") from None
@@ -270,11 +391,16 @@ def sparse_from_spec(spec: str):
     from scipy import sparse
     from scipy.sparse.csgraph import connected_components
 
-    spec = spec.strip() if isinstance(spec, str) else spec
-    if family(spec) not in RANDOM_FAMILIES:
-        return sparse.csr_matrix(from_spec(spec).adjacency)
+    spec = _checked_spec(spec)
+    check_budget(spec, dense=False)
     name = f"graph {spec!r}"
-    a = _random_graph(spec)
+    fam = family(spec)
+    if fam in RANDOM_FAMILIES:
+        a = _random_graph(spec)
+    elif fam in ("ring", "path", "star", "grid"):
+        a = _sparse_family(spec)
+    else:
+        return sparse.csr_matrix(from_spec(spec).adjacency)
     if a.diagonal().any():
         raise GraphError(f"{name}: self-loop")
     if (a != a.T).nnz:
@@ -290,6 +416,36 @@ def sparse_from_spec(spec: str):
     return a
 
 
+def _sparse_family(spec):
+    """Sparse adjacency of ``ring:N``, ``path:N``, ``star:N`` or ``grid:RxC``."""
+    from scipy import sparse
+
+    fam, _, arg = spec.partition(":")
+    if fam == "grid":
+        m = re.fullmatch(r"([0-9]+)x([0-9]+)", arg)
+        if not m:
+            raise GraphError(f"graph {spec!r}: grid size must be RxC, e.g. grid:3x4")
+        r, c = int(m.group(1)), int(m.group(2))
+        if r * c < 2:
+            raise GraphError(f"graph {spec!r}: a grid needs at least 2 nodes")
+        idx = np.arange(r * c).reshape(r, c)
+        i = np.concatenate([idx[:, :-1].ravel(), idx[:-1, :].ravel()])
+        j = np.concatenate([idx[:, 1:].ravel(), idx[1:, :].ravel()])
+        n = r * c
+    else:
+        n = _count(spec, arg, {"ring": 3, "path": 2, "star": 2}[fam])
+        k = np.arange(n)
+        if fam == "ring":
+            i, j = k, (k + 1) % n
+        elif fam == "path":
+            i, j = k[:-1], k[1:]
+        else:
+            i, j = np.zeros(n - 1, int), k[1:]
+    a = sparse.coo_matrix((np.ones(i.size), (i, j)), shape=(n, n)).tocsr()
+    a = ((a + a.T) > 0).astype(float)
+    return sparse.csr_matrix(a)
+
+
 def _components(a: np.ndarray) -> int:
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import connected_components
@@ -297,11 +453,24 @@ def _components(a: np.ndarray) -> int:
     return int(connected_components(csr_matrix(a), directed=False)[0])
 
 
-def from_spec(spec: str) -> Graph:
-    """Build and validate the graph named by ``spec`` (see module docstring)."""
+def _checked_spec(spec) -> str:
     if not isinstance(spec, str) or not spec.strip():
         raise GraphError(f"graph spec must be a non-empty string, got {spec!r}")
     spec = spec.strip()
+    if not spec.startswith("file:") and not spec.isascii():
+        raise GraphError(f"graph {spec!r}: a graph spec is written in ASCII "
+                         f"(expected {SPEC_HELP})")
+    return spec
+
+
+def from_spec(spec: str) -> Graph:
+    """Build and validate the graph named by ``spec`` (see module docstring), dense.
+
+    A graph too large for a dense adjacency within the memory budget is refused
+    (:func:`check_budget`).
+    """
+    spec = _checked_spec(spec)
+    check_budget(spec, dense=True)
     adj = validate_adjacency(_family(spec), name=f"graph {spec!r}")
     adj.setflags(write=False)
     return Graph(spec, adj)
@@ -345,3 +514,28 @@ def record(spec: str) -> dict:
             "degrees": g.degrees.astype(int).tolist(),
             "W": weighted_adjacency(g.adjacency).tolist(),
             "eigenvalues": sp.eigenvalues.tolist(), "pi": sp.pi.tolist()}
+
+
+def known_extremes(spec: str):
+    """``(λ_n, λ_2)`` of ``W = Δ⁻¹A`` in closed form, for the families that have one.
+
+    ring:N: ``cos(2πk/N)``; path:N: ``cos(πk/(N−1))``; star:N: ``{1, 0, −1}``;
+    complete:N: ``{1, −1/(N−1)}``.  ``None`` for other specs.  Exact where Lanczos
+    struggles: a long ring's λ_2 = cos(2π/N) lies within 2e-8 of 1 at N = 30 000.
+    """
+    spec = _checked_spec(spec)
+    fam, _, arg = spec.partition(":")
+    if fam not in ("ring", "path", "star", "complete"):
+        return None
+    n = _count(spec, arg, {"ring": 3, "path": 2, "star": 2, "complete": 2}[fam])
+    if fam == "ring":
+        lo, hi = (-1.0 if n % 2 == 0 else -np.cos(np.pi / n)), np.cos(2 * np.pi / n)
+    elif fam == "path":
+        lo, hi = -1.0, np.cos(np.pi / (n - 1))
+    elif fam == "star":
+        lo, hi = -1.0, (0.0 if n > 2 else -1.0)
+    else:
+        lo = hi = -1.0 / (n - 1)
+    # widened by the cosine's round-off, so that the enclosure holds the exact values
+    return max(-1.0, float(lo) - 1e-15), min(1.0, float(hi) + 1e-15)
+

@@ -151,9 +151,19 @@ def spectrum_enclosure(adj, k=1):
     op = LinearOperator((n, n), matvec=mv, dtype=float)
     rng = np.random.default_rng(0)
     v0 = rng.standard_normal(n)
-    top_vals, top_vecs = eigsh(op, k=1, which="LA", v0=v0, tol=1e-10)
-    # smallest eigenvalue of N itself (λ_1 sits at +1, out of the way)
-    low_vals, low_vecs = eigsh(N, k=1, which="SA", v0=v0, tol=1e-10)
+    from scipy.sparse.linalg import ArpackNoConvergence
+
+    # a bounded number of iterations: eigenvalues clustered at an end (a long ring has
+    # λ_2 = cos(2π/n) ≈ 1) converge slowly, and an unbounded search would not end
+    maxiter = max(300, min(10 * n, 1000))
+    try:
+        top_vals, top_vecs = eigsh(op, k=1, which="LA", v0=v0, tol=1e-10, maxiter=maxiter)
+        # smallest eigenvalue of N itself (λ_1 sits at +1, out of the way)
+        low_vals, low_vecs = eigsh(N, k=1, which="SA", v0=v0, tol=1e-10, maxiter=maxiter)
+    except ArpackNoConvergence:
+        raise ValueError(f"the spectrum enclosure of this {n:,}-node graph did not converge "
+                         f"in {maxiter} Lanczos iterations (its extreme eigenvalues are "
+                         "too clustered); try a smaller graph") from None
 
     def resid(M, val, vec):
         vec = vec[:, 0] / np.linalg.norm(vec[:, 0])

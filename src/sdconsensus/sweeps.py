@@ -17,6 +17,7 @@ import pandas as pd
 
 from . import bounds as _bounds
 from . import certify, families, graphs
+from .domains import DENSE_LIMIT
 from .modes import distinct_modes, system_matrices
 
 log = logging.getLogger(__name__)
@@ -28,16 +29,24 @@ COLUMNS = ["sweep", "graph", "family", "n", "kp", "kd", "tau_bar", "h_min", "var
 
 #: graphs with more distinct modes than this are certified from their spectrum enclosure
 INTERVAL_THRESHOLD = 60
-#: graphs with more nodes than this get their extreme eigenvalues by Lanczos, not eigh
-DENSE_LIMIT = 1500
 
 
 def _num(x) -> str:
-    return f"{float(x):g}".replace(".", "p").replace("-", "m")
+    """A float as file-name characters, one-to-one: its shortest round-trip ``repr``.
+
+    ``1.0 → 1``, ``0.1 → 0p1``, ``0.1000001 → 0p1000001``, ``1e-300 → 1em300``,
+    ``1e+308 → 1e308``: two different floats never share a name (a rounded format such
+    as ``%g`` would merge 0.1 and 0.1000001 and drop one), and the characters are the
+    chunk wildcard's ``[A-Za-z0-9_.-]``.
+    """
+    text = repr(float(x))
+    if text.endswith(".0"):
+        text = text[:-2]
+    return text.replace(".", "p").replace("-", "m").replace("+", "")
 
 
 def chunk_name(graph, variant, method, tau_bar, kp) -> str:
-    """File-system-safe name of one chunk, built from its own values."""
+    """File-system-safe name of one chunk, built from its own values (one-to-one)."""
     return f"{graphs.slug(graph)}__{variant}__{method}__tau{_num(tau_bar)}__kp{_num(kp)}"
 
 
@@ -58,10 +67,16 @@ def chunks(name: str, sweep: dict) -> dict:
     out = {}
     for g, v, m, tau, kp in itertools.product(sweep["graphs"], sweep["variants"],
                                               sweep["methods"], sweep["tau_bar"], sweep["kp"]):
-        out[chunk_name(g, v, m, tau, kp)] = {"sweep": name, "graph": g, "variant": v,
-                                             "method": m, "tau_bar": float(tau),
-                                             "kp": float(kp),
-                                             "kd": [float(x) for x in sweep["kd"]]}
+        key = chunk_name(g, v, m, tau, kp)
+        chunk = {"sweep": name, "graph": g, "variant": v, "method": m, "tau_bar": float(tau),
+                 "kp": float(kp), "kd": [float(x) for x in sweep["kd"]]}
+        if key in out and out[key] != chunk:
+            old = out[key]
+            raise ValueError(f"sweep {name!r}: (graph {old['graph']!r}, tau_bar "
+                             f"{old['tau_bar']!r}, kp {old['kp']!r}) and (graph {g!r}, "
+                             f"tau_bar {float(tau)!r}, kp {float(kp)!r}) would share the "
+                             f"output name {key!r}")
+        out[key] = chunk
     return out
 
 
@@ -96,7 +111,7 @@ def graph_modes(spec):
         if lams.size <= INTERVAL_THRESHOLD:
             return n, lams, None
         return n, np.array([lams[0], lams[-1]]), (float(lams[-1]), float(lams[0]))
-    lo, hi = spectrum_enclosure(a)
+    lo, hi = graphs.known_extremes(spec) or spectrum_enclosure(a)
     return n, np.array([hi, lo]), (lo, hi)
 
 

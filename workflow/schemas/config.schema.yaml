@@ -32,26 +32,32 @@ properties:
   seed:
     description: Root seed of every random draw (initial conditions, sampling sequences).
     type: integer
-    minimum: 0
+    x-domain: seed
     default: 20140601
   graphs:
-    description: Graphs to certify (paper, ring:N, path:N, star:N, complete:N, grid:RxC, file:PATH).
+    description: >
+      Graphs to certify: paper, ring:N, path:N, star:N, complete:N, grid:RxC, file:PATH
+      (a 0/1 adjacency CSV), erdos_renyi:N:P:SEED, geometric:N:R:SEED,
+      barabasi_albert:N:M:SEED, watts_strogatz:N:K:P:SEED.
     type: array
     minItems: 1
     uniqueItems: true
     items: {type: string, minLength: 1}
     default: [paper]
   kp:
-    description: Proportional gains k_p (> 0) to certify.
+    description: Proportional gains k_p to certify.
     $ref: "#/definitions/positive_list"
+    x-domain: gain
     default: [1.0]
   kd:
-    description: Derivative gains k_d (> 0) to certify.
+    description: Derivative gains k_d to certify.
     $ref: "#/definitions/positive_list"
+    x-domain: gain
     default: [2.0]
   tau_bar:
-    description: Maximal sampling intervals tau_bar (s, > 0) to certify.
+    description: Maximal sampling intervals tau_bar (s) to certify.
     $ref: "#/definitions/positive_list"
+    x-domain: tau_bar
     default: [1.0]
   variants:
     description: Protocol variants (full sends positions and velocities, position sends positions only).
@@ -77,7 +83,7 @@ properties:
       bounds and worst sequences consider intervals in [h_min, tau_bar] only (0: any
       interval in (0, tau_bar]).
     type: number
-    minimum: 0
+    x-domain: h_min
     default: 0.0
   certify:
     type: object
@@ -87,14 +93,12 @@ properties:
       tol:
         description: Bisection tolerance on alpha (1/s).
         type: number
-        exclusiveMinimum: 0
-        maximum: 0.01
+        x-domain: tol
         default: 1.0e-4
       margin:
         description: Minimum LMI margin t that counts as strictly feasible.
         type: number
-        exclusiveMinimum: 0
-        maximum: 0.001
+        x-domain: margin
         default: 1.0e-7
       backend:
         description: clarabel (native, fast) or cvxpy (DPP model through cvxpy).
@@ -105,14 +109,12 @@ properties:
           Uniform grid points h = tau_bar k/lifted_cells at which the lifted certificate's
           search for P imposes its condition (the verification of P covers every h).
         type: integer
-        minimum: 2
-        maximum: 200
+        x-domain: cells
         default: 32
       polar_order:
         description: Order K of the polar certificate's trigonometric polynomial (1 = quadratic).
         type: integer
-        minimum: 1
-        maximum: 24
+        x-domain: order
         default: 8
   bounds:
     type: object
@@ -122,14 +124,12 @@ properties:
       n_grid:
         description: Grid points h in (0, tau_bar] for the constant-sampling bound.
         type: integer
-        minimum: 10
-        maximum: 100000
+        x-domain: n_grid
         default: 400
       soundness_tol:
-        description: A certificate above its mode's exact bound by more than this is unsound.
+        description: A certificate above its mode's best upper bound by more than this is inconsistent (1/s).
         type: number
-        minimum: 0
-        maximum: 0.01
+        x-domain: soundness_tol
         default: 1.0e-6
       sequence_length:
         description: Longest periodic sampling sequence searched for a sharper bound (1 = constant only).
@@ -160,7 +160,7 @@ properties:
       search_seed:
         description: Seed of the search's random starts (independent of the simulations' seed).
         type: integer
-        minimum: 0
+        x-domain: seed
         default: 1
   sweeps:
     description: >
@@ -176,19 +176,22 @@ properties:
       additionalProperties: false
       properties:
         graphs:
+          description: Graphs of this sweep (default the top-level graphs).
           type: array
           minItems: 1
           uniqueItems: true
           items: {type: string, minLength: 1}
-        kp: {$ref: "#/definitions/positive_list"}
-        kd: {$ref: "#/definitions/positive_list"}
-        tau_bar: {$ref: "#/definitions/positive_list"}
+        kp: {description: "Proportional gains of this sweep (default the top-level kp).", $ref: "#/definitions/positive_list", x-domain: gain}
+        kd: {description: "Derivative gains of this sweep (default the top-level kd).", $ref: "#/definitions/positive_list", x-domain: gain}
+        tau_bar: {description: "Maximal sampling intervals (s) of this sweep (default the top-level tau_bar).", $ref: "#/definitions/positive_list", x-domain: tau_bar}
         variants:
+          description: Protocol variants of this sweep (default the top-level variants).
           type: array
           minItems: 1
           uniqueItems: true
           items: {enum: [full, position]}
         methods:
+          description: Methods of this sweep (default the top-level methods).
           type: array
           minItems: 1
           uniqueItems: true
@@ -196,8 +199,7 @@ properties:
         tol:
           description: Search tolerance on alpha (1/s) of this sweep (default certify.tol).
           type: number
-          exclusiveMinimum: 0
-          maximum: 0.01
+          x-domain: tol
   curves:
     description: Certified alpha against the mode eigenvalue and against tau_bar, for one graph and gains.
     type: object
@@ -208,12 +210,12 @@ properties:
         description: Graph of the alpha-versus-tau_bar curve (must be listed in graphs).
         type: string
         default: paper
-      kp: {type: number, exclusiveMinimum: 0, default: 1.0}
-      kd: {type: number, exclusiveMinimum: 0, default: 2.0}
+      kp: {description: "Proportional gain k_p of the curves.", type: number, x-domain: gain, default: 1.0}
+      kd: {description: "Derivative gain k_d of the curves.", type: number, x-domain: gain, default: 2.0}
       tau_bar:
         description: tau_bar (s) of the alpha-versus-lambda curve.
         type: number
-        exclusiveMinimum: 0
+        x-domain: tau_bar
         default: 1.0
       lambda_points:
         description: Points of the lambda grid on [-1, 0.95].
@@ -224,6 +226,7 @@ properties:
       tau_bars:
         description: tau_bar values (s) of the alpha-versus-tau_bar curve.
         $ref: "#/definitions/positive_list"
+        x-domain: tau_bar
         default: {start: 0.05, stop: 2.05, num: 41}
       methods:
         description: >
@@ -249,8 +252,7 @@ properties:
       tol:
         description: Bisection tolerance on alpha for the curves (1/s), coarser than certify.tol.
         type: number
-        exclusiveMinimum: 0
-        maximum: 0.01
+        x-domain: tol
         default: 1.0e-3
   simulation:
     type: object
@@ -263,14 +265,13 @@ properties:
         uniqueItems: true
         items: {type: string, minLength: 1}
         default: [paper]
-      kp: {type: number, exclusiveMinimum: 0, default: 1.0}
-      kd: {type: number, exclusiveMinimum: 0, default: 2.0}
-      tau_bar: {type: number, exclusiveMinimum: 0, default: 1.0}
+      kp: {description: "Proportional gain k_p of the simulations.", type: number, x-domain: gain, default: 1.0}
+      kd: {description: "Derivative gain k_d of the simulations.", type: number, x-domain: gain, default: 2.0}
+      tau_bar: {description: "Maximal sampling interval (s) of the simulations.", type: number, x-domain: tau_bar, default: 1.0}
       horizon:
         description: Simulated time (s).
         type: number
-        exclusiveMinimum: 0
-        maximum: 100000
+        x-domain: horizon
         default: 20.0
       dense:
         description: Output points per sampling interval for the plots.
@@ -288,13 +289,13 @@ properties:
             enum: [uniform, periodic]
             default: uniform
           low:
-            description: Smallest interval (s), 0 < low <= high. Default tau_bar/10.
+            description: Smallest interval (s), low <= high. Default tau_bar/10.
             type: number
-            exclusiveMinimum: 0
+            x-domain: interval
           high:
             description: Largest interval (s), high <= tau_bar. Default tau_bar.
             type: number
-            exclusiveMinimum: 0
+            x-domain: interval
       initial:
         type: object
         additionalProperties: false
@@ -304,6 +305,7 @@ properties:
             description: Initial positions drawn uniformly from [x[0], x[1]] (m).
             type: array
             items: {type: number}
+            x-domain: state
             minItems: 2
             maxItems: 2
             default: [-5.0, 5.0]
@@ -311,6 +313,7 @@ properties:
             description: Initial velocities drawn uniformly from [v[0], v[1]] (m/s).
             type: array
             items: {type: number}
+            x-domain: state
             minItems: 2
             maxItems: 2
             default: [-1.0, 1.0]
@@ -329,8 +332,7 @@ properties:
       horizon:
         description: Simulated time of each run (s).
         type: number
-        exclusiveMinimum: 0
-        maximum: 10000
+        x-domain: horizon
         default: 60.0
   figures:
     type: object
@@ -340,7 +342,7 @@ properties:
       width: {description: Figure width (in).,  type: number, exclusiveMinimum: 0, maximum: 40, default: 6.4}
       height: {description: Figure height (in)., type: number, exclusiveMinimum: 0, maximum: 40, default: 5.2}
       dpi: {description: PNG resolution., type: integer, minimum: 30, maximum: 1200, default: 150}
-      font_size: {type: number, exclusiveMinimum: 0, maximum: 40, default: 9}
+      font_size: {description: Font size (pt)., type: number, exclusiveMinimum: 0, maximum: 40, default: 9}
   check:
     type: object
     additionalProperties: false
@@ -357,5 +359,5 @@ properties:
       atol:
         description: Absolute tolerance of the check on alpha and upper_bound (1/s).
         type: number
-        exclusiveMinimum: 0
+        x-domain: check_atol
         default: 5.0e-4

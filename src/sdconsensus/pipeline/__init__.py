@@ -24,6 +24,9 @@ def setup_logging(path=None, level=logging.INFO):
     root = logging.getLogger("sdconsensus")
     root.handlers[:] = [handler]
     root.setLevel(level)
+    # warnings (a figure's layout, a solver's) belong in the job's log, not lost on a console
+    logging.captureWarnings(True)
+    logging.getLogger("py.warnings").handlers[:] = [handler]
     return root
 
 

@@ -18,7 +18,7 @@ def bounds(*, graph_json, table, kp, kd, tau_bar, n_grid, sequence_length, seque
                                      n_grid=n_grid, sequence_length=sequence_length,
                                      sequence_grid=sequence_grid, search_length=search_length,
                                      search_starts=search_starts, h_min=h_min,
-                                     seed=search_seed)
+                                     seed=search_seed, progress=log.info)
     io.write_csv(table, pd.DataFrame(rows))
     log.info("%s: %d mode bounds (%s) in %.2f s", graph, len(rows), variant,
              time.perf_counter() - start)

@@ -12,7 +12,7 @@ def state_figures(*, full, position, fig1, fig2, fig3, spec, style, graph):
     f, p = io.read_npz(full), io.read_npz(position)
     figures.states_figure(f, f"Full protocol: positions and velocities sent ({spec})", fig1,
                           style)
-    figures.held_figure(f, f"Held samples sent to neighbours, full protocol ({spec}", fig2,
+    figures.held_figure(f, f"Held samples sent to neighbours, full protocol ({spec})", fig2,
                         style)
     figures.states_figure(p, f"Position-only protocol B' ({spec})", fig3, style)
     log.info("figures 1-3 of %s drawn", graph)

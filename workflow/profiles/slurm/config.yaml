@@ -3,8 +3,9 @@
 #   pip install snakemake-executor-plugin-slurm      # once, in the pipeline's environment
 #   snakemake --profile workflow/profiles/slurm      # instead of `snakemake -c2`
 #
-# Snakemake reads this file as the profile's config.yaml (profile.yaml beside it is the
-# same file). Every key is a command-line option without its leading dashes, so any of
+# Snakemake (8 and later, which pyproject.toml requires) looks in a profile directory for
+# profile.yaml or config.yaml, and takes either; this profile keeps one file, config.yaml,
+# the name every Snakemake version since 8 reads (snakemake/cli.py: get_profile_dir). Every key is a command-line option without its leading dashes, so any of
 # them can be overridden on the command line. Per-rule resources (runtime in minutes,
 # mem_mb) are set in the rules themselves (workflow/rules/*.smk); the defaults below
 # apply to every other rule. To point the profile at your own cluster, change
