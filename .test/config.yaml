@@ -1,0 +1,24 @@
+# A small configuration that runs the whole workflow in about a minute (the
+# Snakemake catalog's convention): CI copies the workflow and runs it with this file
+# as its config.yaml, beside the default config.yaml.
+graphs: [paper, ring:5]
+kp: [1.0]
+kd: [2.0]
+tau_bar: [1.0]
+methods: [printed, derived, lifted, polar]
+bounds:
+  search_length: 4
+  search_starts: 4
+sweeps:
+  tiny:
+    tau_bar: [0.5, 1.0]
+    methods: [derived]
+curves:
+  lambda_points: 9
+  tau_bars: {start: 0.25, stop: 1.25, num: 5}
+  methods: [derived]
+  search_length: 2
+  search_starts: 2
+evidence:
+  runs: 2
+  horizon: 20.0

@@ -1,0 +1,31 @@
+"""The installed environment is the lock file's (requirements.lock)."""
+
+import importlib.metadata as md
+import re
+
+import pytest
+from packaging.utils import canonicalize_name
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+
+
+def _locked():
+    pins = {}
+    for line in (ROOT / "requirements.lock").read_text().splitlines():
+        m = re.match(r"^([A-Za-z0-9_.\-]+)==([^\s;]+)", line)
+        if m:
+            pins[canonicalize_name(m.group(1))] = m.group(2)
+    return pins
+
+
+@pytest.mark.lock
+def test_installed_versions_are_the_locked_ones():
+    """Fails when an installed package differs from its pin: deselect with ``-m "not lock"``
+    if you chose newer versions on purpose (``pip install -e .`` with the ranges)."""
+    pins = _locked()
+    assert {"cvxpy", "clarabel", "scs", "numpy", "scipy", "snakemake"} <= set(pins)
+    installed = {canonicalize_name(d.metadata["Name"]): d.version for d in md.distributions()}
+    missing = sorted(n for n in pins if n not in installed)
+    differ = sorted(f"{n} {installed[n]} (lock {v})" for n, v in pins.items()
+                    if n in installed and installed[n] != v)
+    assert not missing and not differ, f"missing: {missing}; different: {differ}"
