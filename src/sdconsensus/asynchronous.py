@@ -44,7 +44,7 @@ from .engine import (
 )
 from .evidence import fit_decay
 from .graphs import validate_adjacency, weighted_adjacency
-from .simulate import _input_maps, disagreement
+from .simulate import _input_maps, disagreement, law_bounds
 
 VARIANTS = ("full", "position")
 ASYNC_LAWS = ("uniform", "periodic", "staggered", "phases", "mixed", "fast")
@@ -283,15 +283,9 @@ def async_intervals(rng: np.random.Generator, n: int, tau_bar: float, horizon: f
     -------
     list of n ndarray
     """
-    low = tau_bar / 10 if low is None else float(low)
-    high = tau_bar if high is None else float(high)
     if law not in ASYNC_LAWS:
         raise ValueError(f"law must be one of {ASYNC_LAWS}, got {law!r}")
-    if not (0 < low <= high <= tau_bar):
-        raise ValueError(f"need 0 < low <= high <= tau_bar, got low={low}, high={high}, "
-                         f"tau_bar={tau_bar}")
-    if not horizon > 0:
-        raise ValueError(f"horizon must be > 0, got {horizon}")
+    low, high = law_bounds(tau_bar, horizon, low, high)
     n = int(n)
 
     def periodic(h, phase):

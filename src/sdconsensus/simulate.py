@@ -73,15 +73,9 @@ def sampling_intervals(rng: np.random.Generator, tau_bar: float, horizon: float,
     -------
     ndarray, shape (K,)
     """
-    low = tau_bar / 10 if low is None else float(low)
-    high = tau_bar if high is None else float(high)
     if law not in SAMPLING_LAWS:
         raise ValueError(f"sampling law must be one of {SAMPLING_LAWS}, got {law!r}")
-    if not (0 < low <= high <= tau_bar):
-        raise ValueError(f"sampling law needs 0 < low <= high <= tau_bar, got "
-                         f"low={low}, high={high}, tau_bar={tau_bar}")
-    if not horizon > 0:
-        raise ValueError(f"horizon must be > 0, got {horizon}")
+    low, high = law_bounds(tau_bar, horizon, low, high)
     n_max = int(np.ceil(horizon / low)) + 1
     h = rng.uniform(low, high, size=n_max) if law == "uniform" else np.full(n_max, high)
     ends = np.cumsum(h)
@@ -92,6 +86,18 @@ def sampling_intervals(rng: np.random.Generator, tau_bar: float, horizon: float,
         h = h[:-1]
         h[-1] += horizon - h.sum()
     return h
+
+
+def law_bounds(tau_bar, horizon, low=None, high=None):
+    """``(low, high)`` of a sampling law (defaults τ̄/10 and τ̄), checked with the horizon."""
+    low = tau_bar / 10 if low is None else float(low)
+    high = tau_bar if high is None else float(high)
+    if not (0 < low <= high <= tau_bar):
+        raise ValueError(f"sampling law needs 0 < low <= high <= tau_bar, got "
+                         f"low={low}, high={high}, tau_bar={tau_bar}")
+    if not horizon > 0:
+        raise ValueError(f"horizon must be > 0, got {horizon}")
+    return low, high
 
 
 def _input_maps(A, s):
