@@ -20,7 +20,8 @@ import time
 
 import numpy as np
 
-from sdconsensus import families, lmi
+from sdconsensus import families
+from sdconsensus.families import lmi
 from sdconsensus.graphs import from_spec, spectrum
 from sdconsensus.modes import system_matrices
 

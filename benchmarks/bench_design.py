@@ -1,4 +1,4 @@
-"""Time a gain design (sdconsensus.design.design_gains) on one core.
+"""Time a gain design (sdconsensus.analysis.design.design_gains) on one core.
 
     python benchmarks/bench_design.py [--graph paper] [--tau-bar 1] [--variant full]
                                       [--methods derived lifted] [--grid 9] [--tol 1e-4]
@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from sdconsensus import design
+from sdconsensus.analysis import design
 
 
 def main():

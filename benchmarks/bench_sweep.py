@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from sdconsensus import sweeps
+from sdconsensus.analysis import sweeps
 
 
 def main():

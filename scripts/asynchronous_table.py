@@ -1,7 +1,7 @@
 """Snakemake job `asynchronous_table`: asynchronous exchange."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import asynchronous, run
+from sdconsensus.stages import asynchronous, run
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

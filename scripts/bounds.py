@@ -1,7 +1,7 @@
 """Snakemake job `bounds`: exact upper bounds of every mode of a graph."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import bounds, run
+from sdconsensus.stages import bounds, run
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

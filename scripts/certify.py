@@ -1,7 +1,7 @@
 """Snakemake job `certify`: the maximal certified decay rate of every mode of a graph."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import certify, run
+from sdconsensus.stages import certify, run
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

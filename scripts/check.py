@@ -1,7 +1,7 @@
 """Snakemake job `check`: the reproduced bounds against the stored expectations."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import check, run
+from sdconsensus.stages import check, run
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

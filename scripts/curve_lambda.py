@@ -1,7 +1,7 @@
 """Snakemake job `curve_lambda`: certified alpha of one mode against lambda."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import curves, run
+from sdconsensus.stages import curves, run
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

@@ -1,7 +1,7 @@
 """Snakemake job `decay_table`: the decay table and figure."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import evidence, run
+from sdconsensus.stages import evidence, run
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

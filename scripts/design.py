@@ -1,7 +1,7 @@
 """Snakemake job `design`: the gains that maximise the certified network rate."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import design, run
+from sdconsensus.stages import design, run
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

@@ -1,7 +1,7 @@
 """Snakemake job `graph`: a graph's adjacency, degrees, W, spectrum and pi."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import graphs, run
+from sdconsensus.stages import graphs, run
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

@@ -1,7 +1,7 @@
 """Snakemake job `paper`: the replication report."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import paper, run
+from sdconsensus.stages import paper, run
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

@@ -1,7 +1,7 @@
 """Snakemake job `protocols`: the paper's protocol against the self-sampled one."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import run, tables
+from sdconsensus.stages import run, tables
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

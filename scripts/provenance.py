@@ -1,7 +1,7 @@
 """Snakemake job `provenance`: code revision, config hash, packages and platform."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import provenance, run
+from sdconsensus.stages import provenance, run
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

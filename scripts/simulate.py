@@ -1,7 +1,7 @@
 """Snakemake job `simulate`: the exact sampled-data simulation of a graph."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import run, simulate
+from sdconsensus.stages import run, simulate
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

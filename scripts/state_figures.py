@@ -1,7 +1,7 @@
 """Snakemake job `state_figures`: the paper's three two-panel figures."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import figures, run
+from sdconsensus.stages import figures, run
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

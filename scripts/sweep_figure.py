@@ -1,7 +1,7 @@
 """Snakemake job `sweep_figure`: one figure of a sweep."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import run, sweeps
+from sdconsensus.stages import run, sweeps
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

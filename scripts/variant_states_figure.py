@@ -1,7 +1,7 @@
 """Snakemake job `variant_states_figure`: positions and velocities of one variant."""
 from typing import TYPE_CHECKING
 
-from sdconsensus.pipeline import figures, run
+from sdconsensus.stages import figures, run
 
 if TYPE_CHECKING:
     from snakemake.iocontainers import Snakemake

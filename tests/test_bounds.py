@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from sdconsensus.bounds import constant_sampling_bound, continuous_rate, periodic_rate
+from sdconsensus.analysis.bounds import constant_sampling_bound, continuous_rate, periodic_rate
 from sdconsensus.modes import system_matrices
 
 
@@ -59,7 +59,7 @@ def test_unstable_mode_gives_negative_bound():
 
 
 def test_sequence_rate_matches_iteration():
-    from sdconsensus.bounds import sequence_rate
+    from sdconsensus.analysis.bounds import sequence_rate
     from sdconsensus.modes import interval_map
 
     A, B = system_matrices(1.0, 2.0, "full")
@@ -78,7 +78,7 @@ def test_sequence_rate_matches_iteration():
 
 
 def test_sequence_bound_sharpens_constant_sampling():
-    from sdconsensus.bounds import sequence_bound
+    from sdconsensus.analysis.bounds import sequence_bound
 
     A, B = system_matrices(1.0, 2.0, "full")
     for lam in (0.62, -0.5, -0.9):
@@ -95,7 +95,7 @@ def test_sequence_bound_sharpens_constant_sampling():
 def test_no_sound_certificate_beats_the_worst_sequence():
     """Adversarial check: simulate the worst sequence found and measure its decay."""
     from sdconsensus import families
-    from sdconsensus.bounds import sequence_bound
+    from sdconsensus.analysis.bounds import sequence_bound
     from sdconsensus.graphs import from_spec, spectrum
     from sdconsensus.modes import interval_map
 
@@ -123,7 +123,7 @@ def test_no_sound_certificate_beats_the_worst_sequence():
 
 def test_burst_sequence_is_slower_than_any_periodic_one_and_its_rate_is_exact():
     """The full protocol's λ₂: τ̄-long intervals with a burst of short ones beat τ̄ alone."""
-    from sdconsensus import bounds
+    from sdconsensus.analysis import bounds
     from sdconsensus.graphs import from_spec, spectrum
 
     lam = spectrum(from_spec("paper").adjacency).eigenvalues[1]
@@ -148,7 +148,7 @@ def test_burst_sequence_is_slower_than_any_periodic_one_and_its_rate_is_exact():
 
 
 def test_sequence_text_round_trip():
-    from sdconsensus import bounds
+    from sdconsensus.analysis import bounds
 
     runs = ((1.0, 3), (0.001, 2941), (0.21875, 1), (1.0, 2))
     text = bounds.format_sequence(runs)
@@ -159,7 +159,7 @@ def test_sequence_text_round_trip():
 
 
 def test_minimum_interval_restricts_every_bound():
-    from sdconsensus import bounds
+    from sdconsensus.analysis import bounds
 
     A, B = system_matrices(1.0, 2.0, "full")
     Bd = 0.6234898 * B

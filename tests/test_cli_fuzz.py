@@ -24,7 +24,7 @@ import sdconsensus.cli as cli
 
 # warm the imports the commands need before forking, so each child starts at once
 import sdconsensus.families  # noqa: F401
-import sdconsensus.spectral  # noqa: F401
+import sdconsensus.families.intervals  # noqa: F401
 
 SECONDS = 20.0
 PEAK_MB = 2048

@@ -1,4 +1,4 @@
-"""Gain design (sdconsensus.design) on the paper's example: τ̄ = 1 s, variant full.
+"""Gain design (sdconsensus.analysis.design) on the paper's example: τ̄ = 1 s, variant full.
 
 The reference values are computed here, independently of the design module's own
 evaluator (families.make + certify.network_max_alpha + bounds.mode_upper_bound), at a
@@ -10,7 +10,9 @@ import json
 import numpy as np
 import pytest
 
-from sdconsensus import bounds, certify, design, families, graphs, modes
+from sdconsensus import families, graphs, modes
+from sdconsensus.analysis import bounds, design
+from sdconsensus.analysis import mode_tables as certify
 
 TOL = 1e-3
 TAU = 1.0

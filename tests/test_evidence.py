@@ -2,7 +2,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sdconsensus import evidence, families, graphs
+from sdconsensus import families, graphs
+from sdconsensus.analysis import evidence
 from sdconsensus.modes import system_matrices
 from sdconsensus.simulate import initial_conditions, sampling_intervals, simulate
 

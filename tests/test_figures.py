@@ -7,8 +7,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sdconsensus import figures
 from sdconsensus.graphs import from_spec
+from sdconsensus.output import figures
 from sdconsensus.simulate import initial_conditions, sampling_intervals, simulate
 
 

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import yaml
 
-from sdconsensus import bounds, domains, engine, families, graphs, sweeps
+from sdconsensus import domains, engine, families, graphs
+from sdconsensus.analysis import bounds, sweeps
 from sdconsensus.config import ConfigError, load_schema, validate_config
 from sdconsensus.modes import system_matrices
 

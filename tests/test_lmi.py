@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
-from sdconsensus import families, lmi
-from sdconsensus.bounds import constant_sampling_bound
+from sdconsensus import families
+from sdconsensus.analysis.bounds import constant_sampling_bound
+from sdconsensus.families import lmi
 from sdconsensus.graphs import from_spec, spectrum
 from sdconsensus.modes import interval_map, system_matrices
 

@@ -6,10 +6,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sdconsensus import evidence, io, tables
+from sdconsensus import io
+from sdconsensus.analysis import evidence
 from sdconsensus.modes import PAPER_VARIANTS, VARIANTS
-from sdconsensus.pipeline import bounds, certify, graphs, simulate
-from sdconsensus.pipeline import tables as tables_stage
+from sdconsensus.output import tables
+from sdconsensus.stages import bound_jobs as bounds
+from sdconsensus.stages import certify_jobs as certify
+from sdconsensus.stages import graph_jobs as graphs
+from sdconsensus.stages import simulation_jobs as simulate
+from sdconsensus.stages import table_jobs as tables_stage
 
 CERT = dict(kp=[1.0], kd=[2.0], tau_bar=[1.0], tol=1e-4, margin=1e-7, backend="clarabel",
             cells=None, order=None, h_min=0.0, graph="paper")
@@ -121,7 +126,7 @@ def test_bracket_table(paper_tables):
         assert r["width"] == pytest.approx((r["upper"] - r["lower"]) / r["upper"], abs=2e-5)
         assert 0 <= r["width"] <= 0.05
     # every mode's bracket: lower ≤ upper and the stored sequence attains the upper end
-    from sdconsensus import bounds as bounds_lib
+    from sdconsensus.analysis import bounds as bounds_lib
     from sdconsensus.modes import mode_parameter, system_matrices
 
     for r in br[br["scope"] == "mode"].to_dict("records"):
@@ -258,7 +263,7 @@ def test_every_job_takes_exactly_its_rules_names(root):
     for rule, info in scripted.items():
         src = (root / "scripts" / f"{info['script']}.py").read_text()
         module, job = re.search(r"run\((\w+)\.(\w+), smk\)", src).groups()
-        fn = getattr(importlib.import_module(f"sdconsensus.pipeline.{module}"), job)
+        fn = getattr(importlib.import_module(f"sdconsensus.stages.{module}"), job)
         params = inspect.signature(fn).parameters
         assert all(p.kind is inspect.Parameter.KEYWORD_ONLY for p in params.values()), rule
         assert set(params) == info["names"], (rule, set(params) ^ info["names"])

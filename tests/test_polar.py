@@ -2,7 +2,9 @@
 import numpy as np
 import pytest
 
-from sdconsensus import bounds, families, polar
+from sdconsensus import families
+from sdconsensus.analysis import bounds
+from sdconsensus.families import polar
 from sdconsensus.graphs import from_spec, spectrum
 from sdconsensus.modes import interval_map, system_matrices
 

@@ -7,8 +7,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sdconsensus import evidence, graphs, provenance, report
+from sdconsensus import graphs, provenance
+from sdconsensus.analysis import evidence
 from sdconsensus.config import load_schema, validate_config
+from sdconsensus.output import article as report
 
 SETTINGS_KEYS = ("tol", "margin", "lifted_cells", "polar_order", "soundness_tol", "n_grid",
                  "sequence_length", "sequence_grid", "search_length", "search_starts")
@@ -282,7 +284,7 @@ def test_rates_that_round_to_zero_print_as_zero():
 
 
 def test_design_table_row_flags_the_box_edge():
-    from sdconsensus import design
+    from sdconsensus.analysis import design
 
     rec = dict(variant="full", tau_bar=1.0, methods=["derived"], kp=9.99645, kd=6.0,
                alpha=0.39, method="derived", binding_lambda=0.6, upper_bound=None,

@@ -13,8 +13,11 @@ import pandas as pd
 import pytest
 from scipy.integrate import solve_ivp
 
-from sdconsensus import asynchronous, bounds, certify, cli, graphs, tables
+from sdconsensus import asynchronous, cli, graphs
+from sdconsensus.analysis import bounds
+from sdconsensus.analysis import mode_tables as certify
 from sdconsensus.families import VALID_METHODS
+from sdconsensus.families.intervals import max_alpha_interval
 from sdconsensus.modes import (
     SELF_SAMPLED_VARIANTS,
     consensus_mode_map,
@@ -22,8 +25,8 @@ from sdconsensus.modes import (
     mode_parameter,
     system_matrices,
 )
+from sdconsensus.output import tables
 from sdconsensus.simulate import initial_conditions, sampling_intervals, simulate
-from sdconsensus.spectral import max_alpha_interval
 
 KP, KD = 1.0, 2.0
 

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from sdconsensus import bounds, families
+from sdconsensus import families
+from sdconsensus.analysis import bounds
 
 
 def _random_system(rng, m):

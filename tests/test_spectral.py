@@ -2,8 +2,9 @@ import numpy as np
 import pytest
 from scipy import sparse
 
-from sdconsensus import families, spectral
-from sdconsensus.bounds import constant_sampling_bound
+from sdconsensus import families
+from sdconsensus.analysis.bounds import constant_sampling_bound
+from sdconsensus.families import intervals as spectral
 from sdconsensus.graphs import from_spec, spectrum
 from sdconsensus.modes import system_matrices
 

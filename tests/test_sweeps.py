@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from sdconsensus import families, graphs, sweeps
+from sdconsensus import families, graphs
+from sdconsensus.analysis import sweeps
 from sdconsensus.modes import system_matrices
 from sdconsensus.simulate import initial_conditions, sampling_intervals, simulate
 

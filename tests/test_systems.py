@@ -16,7 +16,8 @@ import sys
 import numpy as np
 import pytest
 
-from sdconsensus import bounds, certify
+from sdconsensus.analysis import bounds
+from sdconsensus.analysis import mode_tables as certify
 
 A = np.array([[0.0, 1.0], [0.0, -0.1]])
 BD = np.array([[0.0, 0.0], [-0.375, -1.15]])

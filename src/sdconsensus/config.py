@@ -20,8 +20,8 @@ import jsonschema
 import jsonschema.exceptions
 import yaml
 
-from . import domains, graphs
-from .graphs import GraphError, from_spec, slug
+from sdconsensus import domains, graphs
+from sdconsensus.graphs import GraphError, from_spec, slug
 
 
 class ConfigError(ValueError):
@@ -180,7 +180,7 @@ def _semantic_checks(cfg):
             raise ConfigError(f"config key 'graphs.{i}': {spec!r} and {slugs[s]!r} map to "
                               f"the same output name {s!r}")
         slugs[s] = spec
-    from . import sweeps as sweeplib
+    from sdconsensus.analysis import sweeps as sweeplib
 
     for name, sweep in cfg["sweeps"].items():
         for i, spec in enumerate(sweep.get("graphs", [])):

@@ -97,7 +97,32 @@ DOMAINS = {
                          "expectation", lo_open=True),
     "sampling_instants": Domain(1, 1e7, "", "sampling instants of one simulated run "
                                 "(horizon / smallest interval)"),
+    "sequence_length": Domain(1, 4, "", "intervals of the periodic sequences searched on a "
+                              "grid (the grid's size grows like its power)", integer=True),
+    "sequence_grid": Domain(4, 60, "", "grid points per interval of that search",
+                            integer=True),
+    "search_length": Domain(0, 16, "", "longest sequence of the burst search (0: none)",
+                            integer=True),
+    "search_starts": Domain(1, 200, "", "seeded starts of the burst search per length",
+                            integer=True),
+    "dense": Domain(1, 1000, "", "output points per sampling interval of a simulation",
+                    integer=True),
+    "runs": Domain(1, 1000, "", "seeded Monte Carlo runs per sampling law", integer=True),
+    "async_certify_agents": Domain(0, 10, "", "agents of the largest graph the asynchronous "
+                                   "certificate is attempted on: its LMI has one block per "
+                                   "agent and its size grows like their square", integer=True),
+    "bound_starts": Domain(0, 100, "", "starts of the slowest-schedule search",
+                           integer=True),
+    "design_starts": Domain(1, 50, "", "starting points of the refinement", integer=True),
+    "design_restarts": Domain(0, 50, "", "restarts of the refinement per start",
+                              integer=True),
+    "design_min_step": Domain(1e-6, 1.0, "", "refinement step in ln(gain)"),
+    "design_evaluations": Domain(0, 100000, "", "gain points certified by the refinement",
+                                 integer=True),
 }
+
+#: a decay rate is fitted on at least this many τ̄ of simulated time
+MIN_HORIZON_TAU_BARS = 10
 
 #: graphs with more nodes than this get their extreme eigenvalues by Lanczos, not eigh
 DENSE_LIMIT = 3000
@@ -160,3 +185,30 @@ def check_work(seconds: float, budget: float, what: str):
     if seconds > budget:
         raise DomainError(f"{what} would take about {seconds:.3g} s, over the time budget of "
                           f"{budget:g} s (raise it with --max-seconds, or ask for less)")
+
+
+def check_h_min(h_min, tau_bars, name="h_min"):
+    """``h_min`` in its domain and below every τ̄ of ``tau_bars`` (a number or a list)."""
+    h_min = check("h_min", h_min, name)
+    taus = [t for t in (tau_bars if isinstance(tau_bars, (list, tuple)) else [tau_bars])
+            if t is not None]
+    if taus and not h_min < min(taus):
+        raise DomainError(f"{name}: {h_min!r} is not below tau_bar = {min(taus)!r}")
+    return h_min
+
+
+def check_sampling_law(law, low, high, tau_bar, name="sampling law"):
+    """A law's bounds: ``0 < low ≤ high ≤ τ̄`` (``law``: ``uniform`` or ``periodic``)."""
+    if law not in ("uniform", "periodic"):
+        raise DomainError(f"{name}: {law!r} is not one of uniform, periodic")
+    if not (0 < low <= high <= tau_bar):
+        raise DomainError(f"{name}: needs 0 < low <= high <= tau_bar, got low={low}, "
+                          f"high={high}, tau_bar={tau_bar}")
+
+
+def check_horizon(horizon, tau_bar, name="horizon"):
+    """A horizon long enough to fit a decay rate: at least MIN_HORIZON_TAU_BARS τ̄."""
+    if horizon < MIN_HORIZON_TAU_BARS * tau_bar:
+        raise DomainError(f"{name}: {horizon:g} s is too short to fit a decay rate; give at "
+                          f"least {MIN_HORIZON_TAU_BARS} tau_bar = "
+                          f"{MIN_HORIZON_TAU_BARS * tau_bar:g} s")

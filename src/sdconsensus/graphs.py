@@ -112,7 +112,7 @@ def _count(spec: str, arg: str, minimum: int) -> int:
     n = int(arg)
     if n < minimum:
         raise GraphError(f"graph {spec!r}: needs at least {minimum} nodes, got {n}")
-    from .domains import DOMAINS
+    from sdconsensus.domains import DOMAINS
 
     if n > DOMAINS["graph_nodes"].hi:
         raise GraphError(f"graph {spec!r}: {n:,} nodes is over the limit of "
@@ -164,7 +164,7 @@ def check_budget(spec: str, dense: bool):
     A dense graph holds a few ``n × n`` matrices (adjacency, W, eigenvectors); a sparse
     one from networkx costs a few hundred bytes per edge.
     """
-    from .domains import DENSE_LIMIT, DOMAINS, DomainError, check_memory
+    from sdconsensus.domains import DENSE_LIMIT, DOMAINS, DomainError, check_memory
 
     n, edges = estimated_size(spec)
     if n > DOMAINS["graph_nodes"].hi:
@@ -262,7 +262,7 @@ def check_spec(spec: str) -> str:
     configuration never waits for a big graph (its job builds and validates it).
     Returns the stripped spec.
     """
-    from .domains import DENSE_LIMIT
+    from sdconsensus.domains import DENSE_LIMIT
 
     spec = _checked_spec(spec)
     check_budget(spec, dense=False)
@@ -331,7 +331,7 @@ def read_adjacency_csv(path) -> np.ndarray:
     """Read a 0/1 adjacency matrix from a CSV file (comma-separated, no header)."""
     import warnings
 
-    from .domains import DomainError, check_memory
+    from sdconsensus.domains import DomainError, check_memory
 
     p = pathlib.Path(path)
     if not p.is_file():

@@ -36,7 +36,7 @@ def package_versions(names=PACKAGES) -> dict:
         except metadata.PackageNotFoundError:
             out[name] = None
     if out.get("sdconsensus") is None and "sdconsensus" in names:
-        from . import __version__  # imported from a checkout's src/, not installed
+        from sdconsensus import __version__  # imported from a checkout's src/, not installed
 
         out["sdconsensus"] = f"{__version__} (not installed)"
     return out

@@ -19,8 +19,8 @@ import numpy as np
 from scipy import sparse
 from scipy.linalg import expm
 
-from .graphs import weighted_adjacency
-from .modes import check_variant, mode_parameter, system_matrices
+from sdconsensus.graphs import weighted_adjacency
+from sdconsensus.modes import check_variant, mode_parameter, system_matrices
 
 SAMPLING_LAWS = ("uniform", "periodic")
 

@@ -22,7 +22,7 @@ except (ImportError, AttributeError):  # an older Snakemake: nothing to adjust
 
 from sdconsensus.config import ConfigError, load_schema, validate_config
 from sdconsensus import provenance as provlib
-from sdconsensus import sweeps as sweeplib
+from sdconsensus.analysis import sweeps as sweeplib
 from sdconsensus.graphs import slug
 from sdconsensus.modes import SELF_SAMPLED_VARIANTS, VARIANTS as ALL_VARIANTS
 
@@ -133,7 +133,7 @@ def worst_sequence_search():
 
 def paper_example():
     """The paper's example configuration (graph, gains, tau_bar), as the tables name it."""
-    from sdconsensus.tables import paper_facts
+    from sdconsensus.output.tables import paper_facts
 
     ex = paper_facts()["example"]
     return dict(graph="paper", kp=float(ex["kp"]), kd=float(ex["kd"]), tau_bar=float(ex["tau_bar"]))

@@ -1,0 +1,488 @@
+"""Exact upper bounds on any certified decay rate.
+
+Every admissible sampling sequence (intervals in ``[h_min, τ̄]``, ``h_min = 0`` by
+default, meaning ``(0, τ̄]``) has an exact decay rate, and no sound certificate can claim
+more.  Three families of sequences are searched, each reported bound is the exact rate of
+an actual sequence, and that sequence is stored so that a simulation can replay it:
+
+* constant sampling ``h`` (:func:`constant_sampling_bound`), with its continuous-time
+  limit ``−max Re eig(A + B_d)`` when ``h_min = 0``;
+* periodic sequences of up to three intervals on a grid, refined
+  (:func:`sequence_bound`);
+* longer periodic sequences that mix long intervals with *bursts* of short ones, found
+  by local search from seeded starts (:func:`burst_bound`).  A burst of ``N`` equal
+  intervals ``δ`` behaves, as ``δ → 0``, like a stretch of continuous flow under
+  ``ẏ = (A + B_d) y``; sequences that alternate long intervals with such stretches can
+  decay more slowly than any constant sampling.
+
+A sequence is written as ``;``-separated items ``h`` or ``h*n`` (``n`` repetitions of
+``h`` seconds), e.g. ``1;1;1;0.001*2700`` (:func:`format_sequence`, :func:`parse_sequence`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from scipy.linalg import expm
+
+from sdconsensus.modes import interval_map, sampled_generator
+
+DEFAULT_GRID = 400
+#: the default search for slow sequences (the pipeline's ``bounds:`` defaults, which the
+#: command line uses too, so that both judge certificates against the same bound)
+DEFAULT_SEARCH = dict(n_grid=DEFAULT_GRID, sequence_length=3, sequence_grid=24,
+                      search_length=8, search_starts=12, seed=1)
+
+
+@dataclasses.dataclass(frozen=True)
+class RateBound:
+    """An upper bound on the decay rate and the constant interval attaining it.
+
+    ``h = 0.0`` means the continuous-time limit attains it.
+    """
+
+    upper_bound: float
+    h: float
+
+
+def spectral_radius(M):
+    """Spectral radius of each matrix of a stack ``(..., m, m)``.
+
+    2×2 matrices use the closed form of their characteristic polynomial (much faster
+    than a batched eigenvalue routine; the sequence searches evaluate millions).
+    """
+    M = np.asarray(M, float)
+    if M.shape[-1] != 2:
+        return np.abs(np.linalg.eigvals(M)).max(axis=-1)
+    tr = M[..., 0, 0] + M[..., 1, 1]
+    det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
+    disc = tr * tr - 4.0 * det
+    root = np.sqrt(np.abs(disc))
+    real = 0.5 * (np.abs(tr) + root)  # real roots: the larger modulus
+    cplx = np.sqrt(np.abs(det))  # complex pair: |z|² = det
+    return np.where(disc >= 0, real, cplx)
+
+
+def _log_radius_near_identity(X):
+    """``ln ρ(I + X)`` for a stack of ``X``, accurate when ``X`` is small.
+
+    With ``μ`` the eigenvalues of ``X``, ``ln|1 + μ| = ½ log1p(2 Re μ + |μ|²)``: no
+    cancellation when ``Φ = I + X`` is close to the identity (short intervals).
+    """
+    mu = np.linalg.eigvals(np.asarray(X, float))
+    return 0.5 * np.log1p(2 * mu.real + np.abs(mu) ** 2).max(axis=-1)
+
+
+def _gamma_grid(A, start, step, count):
+    """``Γ(start + k·step) = ∫₀ʰ e^{As} ds`` for ``k = 0..count−1``, shape (count, m, m).
+
+    ``[[A, I], [0, 0]]`` generates ``[[e^{Ah}, Γ(h)], [0, I]]``, a semigroup in h, so the
+    grid needs two matrix exponentials and ``count`` small products.
+    """
+    A = np.asarray(A, float)
+    m = A.shape[0]
+    M = sampled_generator(A, np.eye(m))
+    E = expm(start * M)
+    S = expm(step * M)
+    out = np.empty((count, m, m))
+    for k in range(count):
+        out[k] = E[:m, m:]
+        E = E @ S
+    return out
+
+
+def _grid_maps(A, Bd, start, step, count):
+    """``Φ(start + k·step)`` for ``k = 0..count−1``, shape (count, m, m)."""
+    m = np.asarray(A).shape[0]
+    M = sampled_generator(A, Bd)
+    E = expm(start * M)
+    S = expm(step * M)
+    out = np.empty((count, m, m))
+    for k in range(count):
+        out[k] = E[:m, m:] + E[:m, :m]
+        E = E @ S
+    return out
+
+
+def _grid_rates(A, Bd, start, step, count):
+    """Exact rates ``−ln ρ(Φ(h))/h`` on a grid of h, from ``Φ − I = Γ(h)(A + B_d)``."""
+    Acl = np.asarray(A, float) + np.asarray(Bd, float)
+    X = _gamma_grid(A, start, step, count) @ Acl
+    h = start + step * np.arange(count)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return -_log_radius_near_identity(X) / h
+
+
+def periodic_rate(A, Bd, h):
+    """Exact decay rate ``−ln ρ(Φ(h)) / h`` of constant sampling at ``h`` (s).
+
+    Evaluated from ``Φ(h) − I = Γ(h)(A + B_d)`` with ``log1p``, so it stays accurate for
+    very short intervals (where ``Φ(h)`` rounds to the identity).
+
+    Parameters
+    ----------
+    A, Bd : array_like, shape (m, m)
+    h : float or array_like, shape (k,)
+        Interval lengths, ``h > 0``.
+
+    Returns
+    -------
+    float or ndarray, shape (k,)
+        Rate in 1/s; ``+inf`` where ``Φ(h)`` is nilpotent, negative where unstable.
+    """
+    h_arr = np.atleast_1d(np.asarray(h, dtype=float))
+    A = np.asarray(A, float)
+    m = A.shape[0]
+    E = expm(h_arr.reshape(-1, 1, 1) * sampled_generator(A, np.eye(m)))
+    X = E[:, :m, m:] @ (A + np.asarray(Bd, float))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = -_log_radius_near_identity(X) / h_arr
+    return float(r[0]) if np.ndim(h) == 0 else r
+
+
+def continuous_rate(A, Bd) -> float:
+    """``−max Re eig(A + B_d)``: the limit of :func:`periodic_rate` as ``h → 0``."""
+    return float(-np.linalg.eigvals(np.asarray(A) + np.asarray(Bd)).real.max())
+
+
+def constant_sampling_bound(A, Bd, tau_bar, n_grid=DEFAULT_GRID, refine=True,
+                            h_min=0.0) -> RateBound:
+    """Smallest exact rate over constant sampling intervals in ``[h_min, τ̄]``.
+
+    Parameters
+    ----------
+    A, Bd : array_like, shape (m, m)
+    tau_bar : float
+        Maximal sampling interval (s).
+    n_grid : int
+        Grid points ``h_j = h_min + j (τ̄ − h_min) / n_grid``, ``j = 1..n_grid`` (and
+        ``h_min`` itself when it is positive).
+    refine : bool
+        Refine the best grid point by zooming in on its two cells.
+    h_min : float
+        Smallest admissible interval (s); with 0 the continuous-time limit counts.
+
+    Returns
+    -------
+    RateBound
+    """
+    step = (tau_bar - h_min) / n_grid
+    first = h_min if h_min > 0 else step
+    count = n_grid + 1 if h_min > 0 else n_grid
+    h = first + step * np.arange(count)
+    r = _grid_rates(A, Bd, first, step, count)
+    j = int(np.argmin(r))
+    best = RateBound(float(r[j]), float(h[j]))
+    if refine:
+        # zoom in on the best grid point: three vectorised rounds of 41 points,
+        # each round narrowing to the two cells around the best point
+        lo = h[j - 1] if j > 0 else max(0.5 * h[0], h_min)
+        hi = h[j + 1] if j + 1 < count else h[j]
+        for _ in range(3):
+            if not hi > lo:
+                break
+            x = np.linspace(lo, hi, 41)
+            rx = _grid_rates(A, Bd, lo, x[1] - x[0], x.size)
+            k = int(np.argmin(rx))
+            if rx[k] < best.upper_bound:
+                best = RateBound(float(rx[k]), float(x[k]))
+            lo, hi = x[max(k - 1, 0)], x[min(k + 1, x.size - 1)]
+    if h_min == 0:
+        limit = continuous_rate(A, Bd)
+        if limit < best.upper_bound:
+            best = RateBound(limit, 0.0)
+    return best
+
+
+def max_tau_bar_bound(A, Bd, alpha=0.0, h_max=None, n_grid=4000):
+    """Largest τ̄ for which constant sampling still decays at rate ``alpha``.
+
+    Any certificate of rate α valid up to τ̄ needs ``r(h) ≥ α`` for every
+    ``h ∈ (0, τ̄]``, so the first ``h`` with ``r(h) < α`` bounds every certified τ̄.
+
+    Parameters
+    ----------
+    A, Bd : array_like, shape (m, m)
+    alpha : float
+        Decay rate (1/s), ``≥ 0``.
+    h_max : float, optional
+        Search range ``(0, h_max]`` (s); default ``50 / ‖A + B_d‖``.
+    n_grid : int
+
+    Returns
+    -------
+    RateBound
+        ``upper_bound`` holds the largest τ̄ (s) and ``h`` the interval where the
+        rate first drops below α (equal); ``inf`` if it never does within the range,
+        ``0.0`` if even the continuous-time limit is below α.
+    """
+    if continuous_rate(A, Bd) <= alpha:
+        return RateBound(0.0, 0.0)
+    if h_max is None:
+        h_max = 50.0 / max(np.linalg.norm(np.asarray(A) + np.asarray(Bd), 2), 1e-12)
+    h = h_max * np.arange(1, n_grid + 1) / n_grid
+    r = periodic_rate(A, Bd, h)
+    bad = np.flatnonzero(r < alpha)
+    if bad.size == 0:
+        return RateBound(float("inf"), float("inf"))
+    j = int(bad[0])
+    lo = h[j - 1] if j > 0 else 0.5 * h[0]
+    if j == 0 and periodic_rate(A, Bd, lo) < alpha:
+        lo = 1e-9 * h_max
+    from scipy.optimize import brentq
+
+    root = brentq(lambda x: periodic_rate(A, Bd, x) - alpha, lo, h[j], xtol=1e-12 * h_max)
+    return RateBound(float(root), float(root))
+
+
+# -- sequences ----------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class SequenceBound:
+    """Exact decay rate of a periodic sampling sequence: an upper bound on certificates.
+
+    ``runs`` is one period as ``((h, n), …)``: ``n`` consecutive intervals of ``h`` s.
+    """
+
+    upper_bound: float
+    runs: tuple
+
+    @property
+    def sequence(self) -> tuple:
+        """One period, every interval written out (s)."""
+        return tuple(float(h) for h, n in self.runs for _ in range(int(n)))
+
+    @property
+    def period(self) -> float:
+        return float(sum(h * n for h, n in self.runs))
+
+
+def _runs(seq):
+    """``((h, n), …)`` from a flat sequence, merging equal neighbours."""
+    out = []
+    for h in seq:
+        h = float(h)
+        if out and out[-1][0] == h:
+            out[-1][1] += 1
+        else:
+            out.append([h, 1])
+    return tuple((h, n) for h, n in out)
+
+
+def format_sequence(seq) -> str:
+    """A sequence as the tables store it: ``;``-separated ``h`` or ``h*n``, 12 digits.
+
+    ``seq`` is a flat sequence of intervals or ``((h, n), …)`` runs.
+    """
+    runs = seq if seq and isinstance(seq[0], tuple) else _runs(seq)
+    return ";".join(f"{h:.12g}" if n == 1 else f"{h:.12g}*{int(n)}" for h, n in runs)
+
+
+def parse_sequence(text) -> np.ndarray:
+    """The intervals (s) of a sequence written by :func:`format_sequence`."""
+    return np.array([h for h, n in parse_runs(text) for _ in range(n)])
+
+
+def sequence_rate(A, Bd, seq) -> float:
+    """Exact rate ``−ln ρ(Φ(h_p)…Φ(h_1)) / Σh`` of the periodic sequence ``seq``.
+
+    ``seq`` is a flat sequence of intervals or ``((h, n), …)`` runs (a run's power is
+    taken by repeated squaring).
+    """
+    runs = seq if len(seq) and isinstance(seq[0], tuple) else _runs(np.atleast_1d(seq))
+    m = np.asarray(A).shape[0]
+    M = np.eye(m)
+    maps = interval_map(A, Bd, np.array([h for h, _ in runs]))
+    for (_, n), Phi in zip(runs, maps, strict=True):
+        M = np.linalg.matrix_power(Phi, int(n)) @ M
+    rho = np.abs(np.linalg.eigvals(M)).max()
+    with np.errstate(divide="ignore"):
+        return float(-np.log(rho) / sum(h * n for h, n in runs))
+
+
+def _product_rates(maps, lengths, index):
+    """Rates of the periodic sequences ``index`` (rows of alphabet indices), vectorised."""
+    M = maps[index[:, 0]]
+    for j in range(1, index.shape[1]):
+        M = maps[index[:, j]] @ M
+    with np.errstate(divide="ignore"):
+        return -np.log(spectral_radius(M)) / lengths[index].sum(axis=1)
+
+
+def _descend(maps, lengths, start, sweeps=8):
+    """Coordinate descent over alphabet indices: each position in turn takes its best."""
+    cur = np.array(start)
+    best = _product_rates(maps, lengths, cur[None])[0]
+    options = np.arange(lengths.size)
+    for _ in range(sweeps):
+        improved = False
+        for j in range(cur.size):
+            cand = np.repeat(cur[None], options.size, axis=0)
+            cand[:, j] = options
+            r = _product_rates(maps, lengths, cand)
+            k = int(np.argmin(r))
+            if r[k] < best - 1e-15:
+                best, cur, improved = float(r[k]), cand[k], True
+        if not improved:
+            break
+    return float(best), cur
+
+
+def _constant_start(A, Bd, tau_bar, h_min):
+    """Constant sampling at the best interval, as a sequence (the continuous-time limit,
+    which is no sequence, becomes sampling at ``max(h_min, τ̄/1000)``)."""
+    base = constant_sampling_bound(A, Bd, tau_bar, h_min=h_min)
+    h = base.h if base.h > 0 else max(h_min, tau_bar / 1000.0)
+    return SequenceBound(sequence_rate(A, Bd, ((h, 1),)), ((h, 1),))
+
+
+def _interval_grid(tau_bar, h_min, count):
+    """``count`` admissible interval lengths, ``τ̄`` and ``h_min`` (if > 0) among them."""
+    lo = h_min if h_min > 0 else tau_bar / count
+    return np.linspace(lo, tau_bar, count)
+
+
+def sequence_bound(A, Bd, tau_bar, max_len=3, n_grid=24, refine=True, fine=400,
+                   h_min=0.0) -> SequenceBound:
+    """Smallest exact rate over periodic sequences of 1..``max_len`` intervals.
+
+    All sequences on a grid of ``n_grid`` admissible intervals are tried (up to
+    rotation); the best of each length is then refined by coordinate descent on a
+    grid of ``fine`` intervals (each interval in turn takes its best value, until none
+    improves).  Every rate is that of an actual sequence of exact maps, and the best
+    constant interval is among the candidates (:func:`_constant_start`).
+
+    Returns
+    -------
+    SequenceBound
+    """
+    best = _constant_start(A, Bd, tau_bar, h_min)
+    if max_len < 2:
+        return best
+    h = _interval_grid(tau_bar, h_min, n_grid)
+    Phi = interval_map(A, Bd, h)
+    m = Phi.shape[-1]
+    prods, lengths = Phi, h
+    if refine:
+        hf = _interval_grid(tau_bar, h_min, fine)
+        maps = interval_map(A, Bd, hf)
+    for p in range(2, max_len + 1):
+        # products Φ(h_p)…Φ(h_1) over the whole grid, one more factor per round
+        prods = np.einsum("jab,ibc->ijac", Phi, prods).reshape(-1, m, m)
+        lengths = (lengths[:, None] + h[None, :]).reshape(-1)
+        with np.errstate(divide="ignore"):
+            r = -np.log(spectral_radius(prods)) / lengths
+        k = int(np.argmin(r))
+        idx = np.unravel_index(k, (n_grid,) * p)[::-1]
+        cand = SequenceBound(float(r[k]), _runs(h[i] for i in idx))
+        if refine:
+            start = [int(np.argmin(np.abs(hf - h[i]))) for i in idx]
+            val, cur = _descend(maps, hf, start)
+            if val < cand.upper_bound:
+                cand = SequenceBound(val, _runs(hf[i] for i in cur))
+        if cand.upper_bound < best.upper_bound - 1e-12:
+            best = cand
+    return best
+
+
+def burst_bound(A, Bd, tau_bar, h_min=0.0, max_len=8, starts=12, seed=0, intervals=64,
+                burst_step=None, horizon=None) -> SequenceBound:
+    """Smallest exact rate found over periodic sequences of long intervals and bursts.
+
+    The alphabet holds ``intervals`` admissible interval lengths and bursts of ``N``
+    intervals ``δ`` (``δ = burst_step``, default ``max(h_min, τ̄/1000)``; ``N δ``
+    geometric up to ``horizon``, default ``10 τ̄``).  From ``starts`` seeded random
+    sequences of each length ``2..max_len`` (and from the best constant interval), a
+    coordinate descent gives each position in turn its best letter; each reported
+    rate is that of the finite sequence found, computed exactly.
+
+    Returns
+    -------
+    SequenceBound
+    """
+    delta = burst_step if burst_step is not None else max(h_min, tau_bar / 1000.0)
+    horizon = 10.0 * tau_bar if horizon is None else horizon
+    h = _interval_grid(tau_bar, h_min, intervals)
+    counts = np.unique(np.geomspace(2, max(horizon / delta, 3), 40).astype(int))
+    single = interval_map(A, Bd, h)
+    step = interval_map(A, Bd, np.array([delta]))[0]
+    bursts = np.stack([np.linalg.matrix_power(step, int(n)) for n in counts])
+    maps = np.concatenate([single, bursts])
+    lengths = np.concatenate([h, delta * counts])
+    letters = [(float(x), 1) for x in h] + [(float(delta), int(n)) for n in counts]
+    best = _constant_start(A, Bd, tau_bar, h_min)
+    rng = np.random.default_rng(seed)
+    top = int(np.argmin(np.abs(h - tau_bar)))
+    for length in range(2, max_len + 1):
+        for s in range(starts):
+            # the first start is constant sampling at τ̄, the others random
+            start = (np.full(length, top) if s == 0
+                     else rng.integers(0, lengths.size, size=length))
+            val, cur = _descend(maps, lengths, start)
+            if val < best.upper_bound - 1e-12:
+                best = SequenceBound(val, _merge_runs([letters[i] for i in cur]))
+    return best
+
+
+def _merge_runs(runs):
+    out = []
+    for h, n in runs:
+        if out and out[-1][0] == h:
+            out[-1][1] += n
+        else:
+            out.append([h, n])
+    return tuple((h, n) for h, n in out)
+
+
+def parse_runs(text):
+    """``((h, n), …)`` of a sequence written by :func:`format_sequence`."""
+    out = []
+    for item in str(text).split(";"):
+        h, _, n = item.partition("*")
+        out.append((float(h), int(n) if n else 1))
+    return tuple(out)
+
+
+def mode_upper_bound(A, Bd, tau_bar, n_grid=DEFAULT_GRID, sequence_length=1,
+                     sequence_grid=24, search_length=0, search_starts=12, h_min=0.0,
+                     seed=0) -> dict:
+    """The best upper bound of one mode over the three families of sequences.
+
+    Each candidate is written as the tables store it (:func:`format_sequence`) and its
+    rate recomputed from that text, so the reported bound is the exact rate of the
+    stored, replayable sequence.  The continuous-time limit of constant sampling is
+    not itself a sequence; it enters as constant sampling at ``max(h_min, τ̄/1000)``.
+
+    Returns
+    -------
+    dict with ``upper_bound`` (1/s), ``h`` and ``constant_bound`` (the best constant
+    interval and its rate; ``h = 0`` for the continuous-time limit) and
+    ``worst_sequence`` (the sequence attaining ``upper_bound``)
+
+    Raises
+    ------
+    sdconsensus.domains.DomainError
+        for a system that overflows over one interval (:func:`domains.check_growth`)
+        or a grid outside its domain.
+    """
+    from sdconsensus import domains
+
+    domains.check_growth(A, tau_bar)
+    domains.check("n_grid", n_grid, "n_grid")
+    b = constant_sampling_bound(A, Bd, tau_bar, n_grid=n_grid, h_min=h_min)
+    h0 = b.h if b.h > 0 else max(h_min, tau_bar / 1000.0)
+    candidates = [((h0, 1),)]
+    if sequence_length > 1:
+        candidates.append(sequence_bound(A, Bd, tau_bar, max_len=sequence_length,
+                                         n_grid=sequence_grid, h_min=h_min).runs)
+    if search_length > 1:
+        candidates.append(burst_bound(A, Bd, tau_bar, h_min=h_min, max_len=search_length,
+                                      starts=search_starts, seed=seed).runs)
+    best = None
+    for runs in candidates:
+        text = format_sequence(runs)
+        rate = sequence_rate(A, Bd, parse_runs(text))
+        if best is None or rate < best[0]:
+            best = (rate, text)
+    return {"upper_bound": float(best[0]), "h": b.h, "constant_bound": b.upper_bound,
+            "worst_sequence": best[1]}

@@ -1,0 +1,339 @@
+"""Network-level certification: modes of a graph × gains × τ̄ × variant × method.
+
+These functions are what the pipeline's jobs and the CLI both call.  They return
+plain records (lists of dicts) with ``None`` where nothing could be certified.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import time
+
+import numpy as np
+
+from sdconsensus import families
+from sdconsensus.analysis import bounds as _bounds
+from sdconsensus.engine import DEFAULT_MARGIN
+from sdconsensus.modes import distinct_modes, mode_parameter, system_matrices
+
+log = logging.getLogger(__name__)
+
+#: a certificate may exceed the exact bound by at most this much and still count as sound
+DEFAULT_SOUNDNESS_TOL = 1e-6
+
+
+def network_max_alpha(family, lambdas, upper_bounds, tol=1e-4, on_mode=None, factors=None):
+    """Network rate (minimum over modes) without certifying every mode to the end.
+
+    Modes are taken in order of increasing upper bound; once a network value
+    ``α_net`` is known, a further mode only has to be tested just below it (one
+    solve when it reaches it, a bisection below ``α_net`` when it does not).
+    ``factors`` are the modes' factors of ``B`` (``modes.mode_parameter`` of
+    ``lambdas``; default: the eigenvalues themselves); the binding mode is reported by
+    its eigenvalue.
+
+    Returns
+    -------
+    alpha : float or None
+    binding_lambda : float or None
+    """
+    factors = lambdas if factors is None else factors
+    order = np.argsort(upper_bounds, kind="stable")
+    net, binding = None, None
+    for k in order:
+        res = family.max_alpha(float(factors[k]), tol=tol,
+                               alpha_max=None if net is None else net + 0.5 * tol)
+        if on_mode is not None:
+            on_mode(res)
+        if res.alpha is None:
+            return None, float(lambdas[k])
+        if net is None or res.alpha < net:
+            net, binding = res.alpha, float(lambdas[k])
+    return net, binding
+
+
+def certify_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant, method,
+                        tol=1e-4, margin=DEFAULT_MARGIN, backend="clarabel", cells=None,
+                        order=None, h_min=0.0, progress=None):
+    """Maximal certified α for every distinct mode and every (k_p, k_d, τ̄).
+
+    One problem is compiled per (k_p, k_d, τ̄) and method and re-solved for each
+    mode and search step; mode λ is certified at the factor
+    ``modes.mode_parameter(variant, λ)`` of ``B`` (the rows keep λ itself).
+
+    Returns
+    -------
+    list of dict
+        Keys ``graph, kp, kd, tau_bar, h_min, variant, method, mode, lambda,
+        multiplicity, alpha, n_solves, solver_failures``; ``alpha`` is ``None`` when not
+        even α = 0 is certified.  ``progress`` (optional) is called with one line per
+        mode.
+    """
+    lams, mult = distinct_modes(eigenvalues)
+    rows = []
+    combos = list(itertools.product(kps, kds, tau_bars))
+    for n, (kp, kd, tau) in enumerate(combos, 1):
+        start = time.perf_counter()
+        A, B = system_matrices(kp, kd, variant)
+        family = families.make(method, A, B, tau, margin=margin, backend=backend, cells=cells,
+                               order=order, h_min=h_min)
+        for i, (lam, mu) in enumerate(zip(lams, mult, strict=True)):
+            res = family.max_alpha(mode_parameter(variant, lam), tol=tol)
+            rows.append(dict(graph=graph, kp=float(kp), kd=float(kd), tau_bar=float(tau),
+                             h_min=float(h_min), variant=variant, method=method, mode=i,
+                             **{"lambda": lam}, multiplicity=int(mu), alpha=res.alpha,
+                             n_solves=res.n_solves, solver_failures=res.solver_failures))
+            if progress:
+                progress(f"mode {i + 1}/{lams.size} lambda = {lam:+.4f}: alpha = {res.alpha}"
+                         f" ({res.n_solves} solves)")
+        log.info("certified %d/%d: kp=%g kd=%g tau_bar=%g %s/%s, %d modes in %.2f s",
+                 n, len(combos), kp, kd, tau, variant, method, len(lams),
+                 time.perf_counter() - start)
+    return rows
+
+
+def bound_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant,
+                      n_grid=_bounds.DEFAULT_GRID, sequence_length=1, sequence_grid=24,
+                      search_length=0, search_starts=12, h_min=0.0, seed=0, progress=None):
+    """Exact upper bounds for every distinct mode and (k_p, k_d, τ̄).
+
+    ``constant_bound`` is the constant-sampling bound (attained at ``h``); periodic
+    sequences of up to ``sequence_length`` intervals and, with ``search_length > 1``,
+    sequences of long intervals and bursts (:func:`bounds.burst_bound`) are searched
+    too; ``upper_bound`` is the smallest rate found, attained by ``worst_sequence``
+    (:func:`bounds.format_sequence`).  ``progress`` (optional) is called with one
+    line per mode.
+
+    Returns
+    -------
+    list of dict
+        Keys ``graph, kp, kd, tau_bar, h_min, variant, mode, lambda, upper_bound, h,
+        constant_bound, worst_sequence``.
+    """
+    lams, _ = distinct_modes(eigenvalues)
+    rows = []
+    for kp, kd, tau in itertools.product(kps, kds, tau_bars):
+        A, B = system_matrices(kp, kd, variant)
+        for i, lam in enumerate(lams):
+            b = _bounds.mode_upper_bound(A, mode_parameter(variant, lam) * B, tau, n_grid,
+                                         sequence_length, sequence_grid, search_length,
+                                         search_starts, h_min=h_min, seed=seed)
+            rows.append(dict(graph=graph, kp=float(kp), kd=float(kd), tau_bar=float(tau),
+                             h_min=float(h_min), variant=variant, mode=i, **{"lambda": lam},
+                             **b))
+            if progress:
+                progress(f"mode {i + 1}/{lams.size} lambda = {lam:+.4f}, kp = {kp:g}, "
+                         f"kd = {kd:g}, tau_bar = {tau:g}: bound = {b['upper_bound']:.6g}")
+    return rows
+
+
+def is_consistent(alpha, upper_bound, soundness_tol=DEFAULT_SOUNDNESS_TOL):
+    """Whether a certified rate does not exceed the best upper bound (beyond the tolerance).
+
+    ``None`` when nothing was certified (there is no claim to judge).  Consistency is
+    not validity: a method without a proof (the printed LMI) can be consistent by luck,
+    and only a valid method's certificates are results (:func:`families.is_valid`).
+    """
+    if alpha is None:
+        return None
+    return bool(alpha <= upper_bound + soundness_tol)
+
+
+def network_summary(mode_rows, soundness_tol=DEFAULT_SOUNDNESS_TOL):
+    """Collapse per-mode rows (with ``alpha`` and ``upper_bound``) to one per configuration.
+
+    The network α is the minimum over modes (``None`` if any mode is uncertified),
+    the binding mode the one attaining it, the network bound the minimum of the
+    mode bounds.  ``valid`` says whether the method has a proof; ``consistent`` whether
+    every mode's certificate is within its bound (``None`` where nothing was certified).
+
+    Returns
+    -------
+    list of dict
+        Keys ``graph, kp, kd, tau_bar, variant, method, alpha, binding_lambda,
+        upper_bound, valid, consistent, modes`` (``modes``: the per-mode dicts, in order).
+    """
+    groups = {}
+    for r in mode_rows:
+        key = (r["graph"], r["kp"], r["kd"], r["tau_bar"], r["variant"], r["method"])
+        groups.setdefault(key, []).append(r)
+    out = []
+    for key, rows in groups.items():
+        rows = sorted(rows, key=lambda r: r["mode"])
+        valid = families.is_valid(key[5])
+        for r in rows:
+            r["valid"] = valid
+            r["consistent"] = is_consistent(r["alpha"], r["upper_bound"], soundness_tol)
+        alphas = [r["alpha"] for r in rows]
+        if not rows or any(a is None for a in alphas):
+            alpha, binding, consistent = None, None, None
+        else:
+            j = int(np.argmin(alphas))
+            alpha, binding = alphas[j], rows[j]["lambda"]
+            consistent = all(r["consistent"] for r in rows)
+        ub = min(r["upper_bound"] for r in rows) if rows else None
+        names = ("graph", "kp", "kd", "tau_bar", "variant", "method")
+        out.append(dict(zip(names, key, strict=True),
+                        alpha=alpha, binding_lambda=binding, upper_bound=ub, valid=valid,
+                        consistent=consistent, h_min=float(rows[0].get("h_min") or 0.0),
+                        solver_failures=int(sum(r.get("solver_failures") or 0 for r in rows)),
+                        modes=rows))
+    return out
+
+
+def best_over_methods(summaries):
+    """Annotate modes and configurations with the best valid certificate of any method.
+
+    Per mode: ``best_alpha`` (largest α among the methods that are valid and whose
+    certificate of that mode is consistent with its bound), ``best_method`` and
+    ``gap_ratio = best_alpha / upper_bound``.  Per configuration: the minimum over modes
+    of ``best_alpha`` (each mode may use another method: the modes are certified
+    independently), its ``gap_ratio`` against the network bound, and the worst sequence
+    of the binding-bound mode.  The values are the same on the rows of every method of
+    a configuration.  A certificate of the printed LMI is never "best".
+    """
+    by_mode = {}
+    for s in summaries:
+        for r in s["modes"]:
+            key = (s["graph"], s["kp"], s["kd"], s["tau_bar"], s["variant"], r["mode"])
+            cur = by_mode.get(key)
+            if (r["alpha"] is not None and r["valid"] and r["consistent"]
+                    and (cur is None or r["alpha"] > cur[0])):
+                by_mode[key] = (r["alpha"], s["method"])
+    for s in summaries:
+        bests = []
+        for r in s["modes"]:
+            key = (s["graph"], s["kp"], s["kd"], s["tau_bar"], s["variant"], r["mode"])
+            a, m = by_mode.get(key, (None, None))
+            r["best_alpha"], r["best_method"] = a, m
+            r["gap_ratio"] = _ratio(a, r["upper_bound"])
+            bests.append(a)
+        s["best_alpha"] = None if (not bests or any(b is None for b in bests)) else min(bests)
+        s["gap_ratio"] = _ratio(s["best_alpha"], s["upper_bound"])
+        worst = min(s["modes"], key=lambda r: r["upper_bound"]) if s["modes"] else {}
+        s["worst_sequence"] = worst.get("worst_sequence")
+        s["bound_lambda"] = worst.get("lambda")
+    return summaries
+
+
+def brackets(summaries):
+    """The true rate bracketed: per configuration and per mode, [best valid, best bound].
+
+    Returns
+    -------
+    list of dict with ``graph, kp, kd, tau_bar, h_min, variant, scope`` (``mode`` or
+    ``network``), ``lambda`` (the mode; for the network the mode whose bound binds),
+    ``lower`` and ``lower_method`` (the best valid certificate; for the network the
+    minimum over modes, and the method that certifies the binding mode), ``upper`` and
+    ``worst_sequence`` (the best upper bound and the sequence attaining it) and
+    ``width`` (``(upper − lower)/upper``).
+    """
+    seen, out = set(), []
+    for s in summaries:
+        key = (s["graph"], s["kp"], s["kd"], s["tau_bar"], s["variant"])
+        if key in seen:
+            continue
+        seen.add(key)
+        base = dict(zip(("graph", "kp", "kd", "tau_bar", "variant"), key, strict=True),
+                    h_min=s["h_min"])
+        for r in s["modes"]:
+            out.append(dict(base, scope="mode", **{"lambda": r["lambda"]}, lower=r["best_alpha"],
+                            lower_method=r["best_method"], upper=r["upper_bound"],
+                            worst_sequence=r.get("worst_sequence"),
+                            width=_width(r["best_alpha"], r["upper_bound"])))
+        binding = (min((r for r in s["modes"] if r["best_alpha"] is not None),
+                       key=lambda r: r["best_alpha"], default=None))
+        out.append(dict(base, scope="network", **{"lambda": s.get("bound_lambda")},
+                        lower=s["best_alpha"],
+                        lower_method=binding["best_method"] if binding and s["best_alpha"]
+                        is not None else None,
+                        upper=s["upper_bound"], worst_sequence=s.get("worst_sequence"),
+                        width=_width(s["best_alpha"], s["upper_bound"])))
+    return out
+
+
+def _width(lo, hi):
+    return None if lo is None or hi is None or not hi > 0 else (hi - lo) / hi
+
+
+def _ratio(a, b):
+    return None if a is None or b is None or not b > 0 else a / b
+
+
+def merge_bounds(cert_rows, bound_rows):
+    """Attach the bound columns of the matching mode to each certificate row."""
+    idx = {(b["graph"], b["kp"], b["kd"], b["tau_bar"], b["variant"], b["mode"]): b
+           for b in bound_rows}
+    merged = []
+    for r in cert_rows:
+        key = (r["graph"], r["kp"], r["kd"], r["tau_bar"], r["variant"], r["mode"])
+        if key not in idx:
+            raise KeyError(f"no upper bound for mode {key}")
+        b = idx[key]
+        if abs(b["lambda"] - r["lambda"]) > 1e-9:
+            raise ValueError(f"mode {key}: eigenvalue differs between certificate "
+                             f"({r['lambda']}) and bound ({b['lambda']})")
+        merged.append(dict(r, **{k: v for k, v in b.items()
+                                 if k in ("upper_bound", "h", "constant_bound", "worst_sequence",
+                                          "h_min")}))
+    return merged
+
+
+# -- any sampled-data system ẏ = A y + B_d y(t_k) ---------------------------------
+def system_max_alpha(A, Bd, tau_bar, method="derived", tol=1e-4, margin=DEFAULT_MARGIN,
+                     cells=None, h_min=0.0):
+    """Maximal certified decay rate (1/s) of a sampled-data system for intervals in (0, τ̄].
+
+    Returns
+    -------
+    ModeCertificate
+        ``alpha`` is ``None`` if not even α = 0 is certified.
+    """
+    fam = families.make(method, A, Bd, tau_bar, margin=margin, cells=cells, h_min=h_min)
+    return fam.max_alpha(1.0, tol=tol)
+
+
+def _feasible(A, Bd, tau_bar, method, alpha, margin, cells):
+    fam = families.make(method, A, Bd, tau_bar, margin=margin, cells=cells)
+    return fam.feasible(1.0, alpha) is not None
+
+
+def system_max_tau_bar(A, Bd, method="derived", alpha=0.0, rtol=1e-4,
+                       margin=DEFAULT_MARGIN, cells=None):
+    """Largest maximal sampling interval τ̄ (s) for which rate ``alpha`` is certified.
+
+    The search starts from the exact bound ``τ̄*`` of :func:`bounds.max_tau_bar_bound`:
+    a certified point is found at ``τ̄*/2^k``, the bound itself is tested too (and
+    passed, which no sound method can do, the search goes on doubling rather
+    than hide it), then bisection to relative tolerance ``rtol``.  The returned
+    τ̄ was certified.
+
+    Returns
+    -------
+    float or None
+        ``None`` if not even a short interval is certified.
+    """
+    A = np.asarray(A, float)
+    Bd = np.asarray(Bd, float)
+    scale = 1.0 / max(np.linalg.norm(A + Bd, 2), 1e-12)
+    ref = _bounds.max_tau_bar_bound(A, Bd, alpha).upper_bound
+    if not np.isfinite(ref) or ref <= 0:
+        ref = 10.0 * scale
+    lo = 0.5 * ref
+    while not _feasible(A, Bd, lo, method, alpha, margin, cells):
+        lo *= 0.25
+        if lo < 1e-4 * scale:
+            return None
+    hi = max(ref * (1 + 1e-3), 2 * lo)
+    while _feasible(A, Bd, hi, method, alpha, margin, cells):
+        lo, hi = hi, 2 * hi
+        if lo > 1e3 * scale:
+            return lo
+    while hi - lo > rtol * lo:
+        mid = 0.5 * (lo + hi)
+        if _feasible(A, Bd, mid, method, alpha, margin, cells):
+            lo = mid
+        else:
+            hi = mid
+    return lo

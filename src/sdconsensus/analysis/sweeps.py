@@ -1,0 +1,182 @@
+"""Parameter sweeps: named products of graphs × gains × τ̄ × variants × methods.
+
+A sweep is split into *chunks*, one per (graph, variant, method, τ̄, k_p) with all of
+its k_d values, each a separate pipeline job.  A chunk's name is built from its own
+values, so adding a τ̄ (or k_p, graph, …) to a sweep adds chunks without renaming
+the others: only the new chunks and the aggregation rerun.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import time
+
+import numpy as np
+import pandas as pd
+
+from sdconsensus import families, graphs
+from sdconsensus.analysis import bounds as _bounds
+from sdconsensus.analysis import mode_tables as certify
+from sdconsensus.domains import DENSE_LIMIT
+from sdconsensus.modes import distinct_modes, mode_parameter, system_matrices
+
+log = logging.getLogger(__name__)
+
+SWEEP_KEYS = ("graphs", "kp", "kd", "tau_bar", "variants", "methods")
+COLUMNS = ["sweep", "graph", "family", "n", "kp", "kd", "tau_bar", "h_min", "variant",
+           "method", "alpha", "binding_lambda", "upper_bound", "valid", "consistent", "modes",
+           "certified_by", "solver_failures"]
+
+#: graphs with more distinct modes than this are certified from their spectrum enclosure
+INTERVAL_THRESHOLD = 60
+
+
+def _num(x) -> str:
+    """A float as file-name characters, one-to-one: its shortest round-trip ``repr``.
+
+    ``1.0 → 1``, ``0.1 → 0p1``, ``0.1000001 → 0p1000001``, ``1e-300 → 1em300``,
+    ``1e+308 → 1e308``: two different floats never share a name (a rounded format such
+    as ``%g`` would merge 0.1 and 0.1000001 and drop one), and the characters are the
+    chunk wildcard's ``[A-Za-z0-9_.-]``.
+    """
+    text = repr(float(x))
+    if text.endswith(".0"):
+        text = text[:-2]
+    return text.replace(".", "p").replace("-", "m").replace("+", "")
+
+
+def chunk_name(graph, variant, method, tau_bar, kp) -> str:
+    """File-system-safe name of one chunk, built from its own values (one-to-one)."""
+    return f"{graphs.slug(graph)}__{variant}__{method}__tau{_num(tau_bar)}__kp{_num(kp)}"
+
+
+def resolve(sweep: dict, defaults: dict) -> dict:
+    """A sweep's lists, with the top-level config's values for the keys it omits.
+
+    ``tol`` (the search tolerance on α) defaults to ``certify.tol``.
+    """
+    out = {}
+    for key in SWEEP_KEYS:
+        out[key] = list(sweep.get(key, defaults[key]))
+    out["tol"] = float(sweep.get("tol", defaults.get("certify", {}).get("tol", 1e-4)))
+    return out
+
+
+def chunks(name: str, sweep: dict) -> dict:
+    """``{chunk name: chunk parameters}`` of one (resolved) sweep, in a stable order."""
+    out = {}
+    for g, v, m, tau, kp in itertools.product(sweep["graphs"], sweep["variants"],
+                                              sweep["methods"], sweep["tau_bar"], sweep["kp"]):
+        key = chunk_name(g, v, m, tau, kp)
+        chunk = {"sweep": name, "graph": g, "variant": v, "method": m, "tau_bar": float(tau),
+                 "kp": float(kp), "kd": [float(x) for x in sweep["kd"]]}
+        if key in out and out[key] != chunk:
+            old = out[key]
+            raise ValueError(f"sweep {name!r}: (graph {old['graph']!r}, tau_bar "
+                             f"{old['tau_bar']!r}, kp {old['kp']!r}) and (graph {g!r}, "
+                             f"tau_bar {float(tau)!r}, kp {float(kp)!r}) would share the "
+                             f"output name {key!r}")
+        out[key] = chunk
+    return out
+
+
+def figure_kinds(sweep: dict) -> list:
+    """Which figures a sweep supports: ``tau`` (α vs τ̄), ``gains`` (heat map), ``size``."""
+    kinds = []
+    if len(sweep["tau_bar"]) > 1:
+        kinds.append("tau")
+    if len(sweep["kp"]) > 1 and len(sweep["kd"]) > 1:
+        kinds.append("gains")
+    if len({graphs.family(g) for g in sweep["graphs"]}) < len(sweep["graphs"]):
+        kinds.append("size")  # at least one family with several sizes
+    return kinds
+
+
+def graph_modes(spec):
+    """Distinct modes of a graph, or the enclosure ``[λ_n, λ_2]`` of a large one.
+
+    Returns
+    -------
+    (n, lambdas, interval)
+        ``lambdas``: distinct non-unit eigenvalues (for a large graph: just λ_2 and
+        λ_n, the extreme ones); ``interval``: ``(λ_n, λ_2)`` when the graph must be
+        certified from its enclosure, else ``None``.
+    """
+    from sdconsensus.families.intervals import spectrum_enclosure
+
+    a = graphs.sparse_from_spec(spec)
+    n = a.shape[0]
+    if n <= DENSE_LIMIT:
+        lams, _ = distinct_modes(graphs.spectrum(a.toarray()).eigenvalues)
+        if lams.size <= INTERVAL_THRESHOLD:
+            return n, lams, None
+        return n, np.array([lams[0], lams[-1]]), (float(lams[-1]), float(lams[0]))
+    lo, hi = graphs.known_extremes(spec) or spectrum_enclosure(a)
+    return n, np.array([hi, lo]), (lo, hi)
+
+
+def run_chunk(chunk: dict, tol=1e-4, margin=1e-7, cells=None, n_grid=_bounds.DEFAULT_GRID,
+              soundness_tol=certify.DEFAULT_SOUNDNESS_TOL, progress=None, h_min=0.0):
+    """Certify every k_d of one chunk; one row per configuration (see :data:`COLUMNS`)."""
+    from sdconsensus.families.intervals import max_alpha_interval
+
+    spec, variant, method = chunk["graph"], chunk["variant"], chunk["method"]
+    tau, kp = chunk["tau_bar"], chunk["kp"]
+    n, lams, interval = graph_modes(spec)
+    rows = []
+    for i, kd in enumerate(chunk["kd"], 1):
+        start = time.perf_counter()
+        A, B = system_matrices(kp, kd, variant)
+        cs = mode_parameter(variant, lams)
+        ub = [_bounds.constant_sampling_bound(A, c * B, tau, n_grid=n_grid,
+                                              h_min=h_min).upper_bound for c in cs]
+        failures = 0
+        if interval is not None and families.supports_vertices(method):
+            res = max_alpha_interval(A, B, tau, *interval, method=method, tol=tol,
+                                     margin=margin, variant=variant)
+            alpha, binding, by = res.alpha, None, "interval"
+            failures = res.solver_failures
+        elif interval is not None:
+            alpha, binding, by = None, None, f"skipped: {method} needs every mode"
+        else:
+            fam = families.make(method, A, B, tau, margin=margin, cells=cells, h_min=h_min)
+
+            def counted(res):
+                nonlocal failures
+                failures += res.solver_failures
+
+            alpha, binding = certify.network_max_alpha(fam, lams, ub, tol, on_mode=counted,
+                                                       factors=cs)
+            by = "modes"
+        bound = float(min(ub))
+        rows.append({"sweep": chunk["sweep"], "graph": spec, "family": graphs.family(spec),
+                     "n": n, "kp": kp, "kd": float(kd), "tau_bar": tau, "h_min": float(h_min),
+                     "variant": variant, "method": method, "alpha": alpha,
+                     "binding_lambda": binding, "upper_bound": bound,
+                     "valid": families.is_valid(method),
+                     "consistent": certify.is_consistent(alpha, bound, soundness_tol),
+                     "modes": int(lams.size) if interval is None else None,
+                     "certified_by": by, "solver_failures": failures})
+        if progress:
+            progress(f"kd {i}/{len(chunk['kd'])} = {kd:g}: alpha = {alpha}, bound = "
+                     f"{bound:.6g} ({by}, {time.perf_counter() - start:.2f} s)")
+    return rows
+
+
+def aggregate(frames) -> pd.DataFrame:
+    """One sorted table from the chunks' tables."""
+    df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=COLUMNS)
+    df = df[COLUMNS]
+    return df.sort_values(["graph", "variant", "method", "tau_bar", "kp", "kd"],
+                          kind="mergesort").reset_index(drop=True)
+
+
+def summary_line(name: str, df: pd.DataFrame) -> str:
+    """One line: configurations, how many certified, consistency, the range of α."""
+    cert = df["alpha"].notna()
+    rng = (f"alpha in [{df.loc[cert, 'alpha'].min():.4g}, {df.loc[cert, 'alpha'].max():.4g}]"
+           if cert.any() else "nothing certified")
+    bad = int((df.loc[cert, "consistent"].astype(str).str.lower() == "false").sum())
+    return (f"sweep {name}: {len(df)} configurations, {int(cert.sum())} certified, "
+            f"{'all within their bounds' if bad == 0 else f'{bad} ABOVE THEIR BOUND'}, {rng}")

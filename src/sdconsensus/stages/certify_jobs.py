@@ -1,0 +1,26 @@
+"""Stage ``certify``: the maximal certified α of every mode of one graph."""
+
+from __future__ import annotations
+
+import time
+
+from sdconsensus import io
+from sdconsensus.analysis import mode_tables as certify_lib
+from sdconsensus.stages import log
+
+
+def certify(*, graph_json, table, kp, kd, tau_bar, tol, margin, backend, cells, order, h_min,
+            graph, variant, method):
+    import pandas as pd
+
+    g = io.read_json(graph_json)
+    start = time.perf_counter()
+    rows = certify_lib.certify_modes_table(g["name"], g["eigenvalues"], kp, kd, tau_bar,
+                                           variant, method, tol=tol, margin=margin,
+                                           backend=backend, cells=cells, order=order,
+                                           h_min=h_min, progress=log.info)
+    io.write_csv(table, pd.DataFrame(rows))
+    fails = sum(r["solver_failures"] for r in rows)
+    log.info("%s: %d mode certificates (%s/%s) in %.2f s, %d solver failures counted as "
+             "not certified", graph, len(rows), variant, method, time.perf_counter() - start,
+             fails)

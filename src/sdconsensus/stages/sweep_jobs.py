@@ -1,0 +1,45 @@
+"""Stage ``sweeps``: one chunk of a sweep, the sweep's table, and its figures."""
+
+from __future__ import annotations
+
+import time
+
+from sdconsensus import io
+from sdconsensus.analysis import sweeps as sweeps_lib
+from sdconsensus.stages import log
+
+
+def sweep_chunk(*, table, values, tol, margin, cells, n_grid, soundness_tol, h_min, sweep,
+                chunk):
+    import pandas as pd
+
+    start = time.perf_counter()
+    log.info("chunk %s of sweep %s: graph %s, %s/%s, tau_bar=%g, kp=%g, %d kd values", chunk,
+             sweep, values["graph"], values["variant"], values["method"], values["tau_bar"],
+             values["kp"], len(values["kd"]))
+    rows = sweeps_lib.run_chunk(values, tol=tol, margin=margin, cells=cells, n_grid=n_grid,
+                                soundness_tol=soundness_tol, progress=log.info, h_min=h_min)
+    io.write_csv(table, pd.DataFrame(rows, columns=sweeps_lib.COLUMNS))
+    log.info("chunk done in %.2f s", time.perf_counter() - start)
+
+
+def sweep_aggregate(*, chunks, table, sweep):
+    import pandas as pd
+
+    df = sweeps_lib.aggregate([pd.read_csv(p) for p in chunks])
+    io.write_csv(table, df, float_format="%.10g")
+    line = sweeps_lib.summary_line(sweep, df)
+    log.info(line)
+    print(line, flush=True)
+
+
+def sweep_figure(*, table, figure, style, sweep, kind):
+    import pandas as pd
+
+    from sdconsensus.output import figures  # matplotlib only in the jobs that draw
+
+    titles = {"tau": f"Sweep {sweep}: certified network rate against the sampling bound",
+              "gains": f"Sweep {sweep}: certified network rate over the gains",
+              "size": f"Sweep {sweep}: certified network rate against network size"}
+    figures.sweep_figure(pd.read_csv(table), kind, titles[kind], figure, style)
+    log.info("sweep %s: %s figure drawn", sweep, kind)
