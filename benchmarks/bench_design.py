@@ -19,6 +19,7 @@ import argparse
 import time
 
 from sdconsensus.analysis import design
+from sdconsensus.settings import CertificationSettings, DesignSettings
 
 
 def main():
@@ -33,8 +34,11 @@ def main():
     args = ap.parse_args()
     for method in args.methods:
         start = time.perf_counter()
-        r = design.design_gains(args.graph, args.tau_bar, args.variant, method, grid=args.grid,
-                                tol=args.tol, progress=print if args.verbose else None)
+        r = design.design_gains(args.graph, args.variant,
+                                DesignSettings(tau_bar=args.tau_bar, methods=method,
+                                               grid=args.grid),
+                                CertificationSettings(tol=args.tol),
+                                progress=print if args.verbose else None)
         elapsed = time.perf_counter() - start
         c = r.compare
         print(f"{method:8s} {args.graph} tau_bar={args.tau_bar:g} {args.variant}: "

@@ -8,6 +8,7 @@ from scipy.integrate import solve_ivp
 
 from sdconsensus import asynchronous as asy
 from sdconsensus import graphs
+from sdconsensus.settings import AsyncSettings
 from sdconsensus.simulate import initial_conditions, sampling_intervals, simulate
 
 KP, KD = 1.0, 2.0
@@ -253,14 +254,12 @@ def test_certificate_sound_against_simulation(paper_certificate, law, seed):
 def test_monte_carlo_is_seeded_per_law_and_run():
     """Same seed, same rates; adding a law leaves the other laws' draws unchanged."""
     g = graphs.from_spec("ring:4")
-    one = asy.async_monte_carlo(g.adjacency, 1.0, 2.0, "position", 1.0,
-                                         ["uniform"], 2, 7, 20.0, 0.1, 1.0, spec="ring:4")
-    two = asy.async_monte_carlo(g.adjacency, 1.0, 2.0, "position", 1.0,
-                                         ["uniform", "fast"], 2, 7, 20.0, 0.1, 1.0,
-                                         spec="ring:4")
+    s = AsyncSettings(laws=("uniform",), runs=2, seed=7, horizon=20.0, low=0.1, high=1.0)
+    one = asy.async_monte_carlo(g.adjacency, "position", s, spec="ring:4")
+    two = asy.async_monte_carlo(g.adjacency, "position", s.replace(laws=("uniform", "fast")),
+                                spec="ring:4")
     assert [r["rate"] for r in one] == [r["rate"] for r in two if r["law"] == "uniform"]
-    other = asy.async_monte_carlo(g.adjacency, 1.0, 2.0, "position", 1.0,
-                                           ["uniform"], 2, 8, 20.0, 0.1, 1.0, spec="ring:4")
+    other = asy.async_monte_carlo(g.adjacency, "position", s.replace(seed=8), spec="ring:4")
     assert [r["rate"] for r in one] != [r["rate"] for r in other]
     assert all(r["events"] > 0 and np.isfinite(r["rate"]) for r in two)
 

@@ -3,6 +3,7 @@ import pytest
 
 from sdconsensus.analysis.bounds import constant_sampling_bound, continuous_rate, periodic_rate
 from sdconsensus.modes import system_matrices
+from sdconsensus.settings import SearchSettings
 
 
 def _simulated_rate(A, Bd, h, steps=20000):
@@ -129,7 +130,7 @@ def test_burst_sequence_is_slower_than_any_periodic_one_and_its_rate_is_exact():
     lam = spectrum(from_spec("paper").adjacency).eigenvalues[1]
     A, B = system_matrices(1.0, 2.0, "full")
     Bd = lam * B
-    b = bounds.mode_upper_bound(A, Bd, 1.0, **bounds.DEFAULT_SEARCH)
+    b = bounds.mode_upper_bound(A, Bd, 1.0, SearchSettings())
     periodic = bounds.sequence_bound(A, Bd, 1.0).upper_bound
     assert b["upper_bound"] < periodic - 0.03  # 0.2961 against 0.3370
     seq = bounds.parse_sequence(b["worst_sequence"])
@@ -164,12 +165,12 @@ def test_minimum_interval_restricts_every_bound():
     A, B = system_matrices(1.0, 2.0, "full")
     Bd = 0.6234898 * B
     for h_min in (0.05, 0.3):
-        b = bounds.mode_upper_bound(A, Bd, 1.0, **dict(bounds.DEFAULT_SEARCH, h_min=h_min))
+        b = bounds.mode_upper_bound(A, Bd, 1.0, SearchSettings(h_min=h_min))
         seq = bounds.parse_sequence(b["worst_sequence"])
         assert seq.min() >= h_min - 1e-12 and seq.max() <= 1.0
         assert bounds.constant_sampling_bound(A, Bd, 1.0, h_min=h_min).h >= h_min
-    free = bounds.mode_upper_bound(A, Bd, 1.0, **bounds.DEFAULT_SEARCH)["upper_bound"]
-    held = bounds.mode_upper_bound(A, Bd, 1.0, **dict(bounds.DEFAULT_SEARCH, h_min=0.3))
+    free = bounds.mode_upper_bound(A, Bd, 1.0, SearchSettings())["upper_bound"]
+    held = bounds.mode_upper_bound(A, Bd, 1.0, SearchSettings(h_min=0.3))
     assert held["upper_bound"] >= free - 1e-9  # fewer admissible sequences: a larger bound
 
 

@@ -13,6 +13,8 @@ import pytest
 from sdconsensus import families, graphs, modes
 from sdconsensus.analysis import bounds, design
 from sdconsensus.analysis import mode_tables as certify
+from sdconsensus.analysis.network_rate import network_rate
+from sdconsensus.settings import CertificationSettings, DesignSettings, SearchSettings
 
 TOL = 1e-3
 TAU = 1.0
@@ -39,7 +41,7 @@ def _reference_rate(kp, kd, method="derived", tol=TOL):
 def _reference_bound(kp, kd):
     lams, cs = _modes()
     A, B = modes.system_matrices(kp, kd, VARIANT)
-    return min(bounds.mode_upper_bound(A, c * B, TAU, **bounds.DEFAULT_SEARCH)["upper_bound"]
+    return min(bounds.mode_upper_bound(A, c * B, TAU, SearchSettings())["upper_bound"]
                for c in cs)
 
 
@@ -50,8 +52,10 @@ def lines():
 
 @pytest.fixture(scope="module")
 def result(lines):
-    return design.design_gains("paper", TAU, VARIANT, "derived", kp_range=BOX, kd_range=BOX,
-                               grid=9, tol=TOL, progress=lines.append)
+    return design.design_gains("paper", VARIANT,
+                               DesignSettings(tau_bar=TAU, methods="derived", kp_range=BOX,
+                                              kd_range=BOX, grid=9),
+                               CertificationSettings(tol=TOL), progress=lines.append)
 
 
 @pytest.fixture(scope="module")
@@ -110,7 +114,8 @@ def test_comparison_gains_reproduced(result):
                                                              abs=1e-12)
     assert c.alpha <= result.compare_bound.upper_bound
     # at the pipeline's tolerance: the derived network rate of the paper's example
-    fine = design.network_rate("paper", 1.0, 2.0, TAU, VARIANT, "derived", tol=1e-4)
+    fine = network_rate("paper", 1.0, 2.0, TAU, VARIANT, "derived",
+                        CertificationSettings(tol=1e-4))
     assert fine.alpha == pytest.approx(0.1418, abs=1e-4)
     assert fine.binding_lambda == pytest.approx(LAMS[1])
     assert fine.binding_method == "derived"
@@ -130,10 +135,10 @@ def test_accounting_and_progress(result, lines):
 
 
 def test_deterministic_and_graph_forms():
-    kw = dict(grid=3, tol=TOL, max_evaluations=12, compare=None,
-              bound_search=dict(n_grid=50))
-    a = design.design_gains("paper", TAU, VARIANT, "derived", **kw)
-    b = design.design_gains(LAMS, TAU, VARIANT, "derived", **kw)
+    kw = (DesignSettings(tau_bar=TAU, methods="derived", grid=3, max_evaluations=12,
+                         compare=None), CertificationSettings(tol=TOL), SearchSettings(n_grid=50))
+    a = design.design_gains("paper", VARIANT, *kw)
+    b = design.design_gains(LAMS, VARIANT, *kw)
     assert (a.kp, a.kd, a.alpha, a.n_solves) == (b.kp, b.kd, b.alpha, b.n_solves)
     np.testing.assert_array_equal(a.landscape, b.landscape)
     assert a.graph == "paper" and b.graph is None and a.compare is None and a.speedup is None
@@ -141,8 +146,9 @@ def test_deterministic_and_graph_forms():
 
 
 def test_several_methods_take_the_best_per_mode():
-    one = design.network_rate("paper", 1.0, 2.0, TAU, VARIANT, "lifted", tol=TOL)
-    both = design.network_rate("paper", 1.0, 2.0, TAU, VARIANT, ("derived", "lifted"), tol=TOL)
+    cert = CertificationSettings(tol=TOL)
+    one = network_rate("paper", 1.0, 2.0, TAU, VARIANT, "lifted", cert)
+    both = network_rate("paper", 1.0, 2.0, TAU, VARIANT, ("derived", "lifted"), cert)
     assert both.alpha >= one.alpha - TOL
     assert both.alpha > 0.2  # beyond what derived alone certifies (0.1418)
     assert both.binding_method == "lifted"
@@ -166,15 +172,19 @@ def test_several_methods_take_the_best_per_mode():
     (dict(starts=0), "starts"),
     (dict(max_evaluations=-1), "max_evaluations"),
     (dict(progress="loud"), "progress"),
-    (dict(bound_search=3), "bound_search"),
+    (dict(search=3), "search: 3 is not a SearchSettings"),
     (dict(h_min=2.0), "h_min"),
     (dict(graph=[0.5, 0.2]), "graph: the largest eigenvalue"),
     (dict(graph=[1.0, 2.0]), "graph eigenvalue"),
     (dict(graph="no-such-graph"), "no-such-graph"),
 ])
 def test_bad_inputs_are_refused_in_one_line(kwargs, match):
+    """Each setting is refused where it is made (its settings object) or used (the call)."""
     args = dict(graph="paper", tau_bar=TAU, variant=VARIANT, methods="derived")
     args.update(kwargs)
     with pytest.raises(ValueError, match=match) as info:
-        design.design_gains(args.pop("graph"), args.pop("tau_bar"), **args)
+        cert = {k: args.pop(k) for k in ("tol", "h_min") if k in args}
+        call = {k: args.pop(k) for k in ("graph", "variant", "progress", "search") if k in args}
+        design.design_gains(call.pop("graph"), call.pop("variant"), DesignSettings(**args),
+                            CertificationSettings(**cert), **call)
     assert "\n" not in str(info.value)

@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from sdconsensus.graphs import from_spec
-from sdconsensus.output import figures
+from sdconsensus.output import evidence_figures, figure_style, figures
 from sdconsensus.simulate import initial_conditions, sampling_intervals, simulate
 
 
@@ -18,9 +18,10 @@ def drawn(monkeypatch):
     kept = []
 
     def keep(fig, paths, dpi=150):
-        kept.append((fig, figures.layout_problems(fig)))
+        kept.append((fig, figure_style.layout_problems(fig)))
 
     monkeypatch.setattr(figures, "save", keep)
+    monkeypatch.setattr(evidence_figures, "save", keep)
     yield kept
     import matplotlib.pyplot as plt
 
@@ -133,8 +134,8 @@ def test_size_and_decay_and_beta_figures_fit(drawn):
                           for v in ("full", "position")
                           for m, a in (("printed", 0.38), ("derived", 0.18),
                                        ("lifted", 0.26), ("polar", 0.29))])
-    figures.decay_figure(decay, certs, [])
-    figures.beta_figure(1.0, 2.0, 1.0, [])
+    evidence_figures.decay_figure(decay, certs, [])
+    evidence_figures.beta_figure(1.0, 2.0, 1.0, [])
     for _fig, problems in drawn:
         assert problems == []
     labels = _texts(drawn[1][0])
@@ -148,14 +149,14 @@ def test_the_check_finds_a_cut_off_legend_and_colliding_ticks():
     ax.plot([0, 1], [0, 1], label="a label far too long for this small canvas to hold")
     ax.legend(loc="upper left", bbox_to_anchor=(0.5, 1.0))
     ax.set_xticks([0, 0.01], ["a long tick label", "another long one"])
-    problems = figures.layout_problems(fig)
+    problems = figure_style.layout_problems(fig)
     assert any("legend lies outside" in p for p in problems)
     assert any("tick labels overlap on the x axis" in p for p in problems)
-    with pytest.warns(figures.FigureLayoutWarning):
-        figures.save(fig, [])
+    with pytest.warns(figure_style.FigureLayoutWarning):
+        figure_style.save(fig, [])
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         fig, ax = plt.subplots(figsize=(3, 3), layout="constrained")
         ax.plot([0, 1], [0, 1])
         ax.set_xlabel("x (s)")
-        figures.save(fig, [])
+        figure_style.save(fig, [])

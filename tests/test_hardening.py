@@ -12,6 +12,7 @@ from sdconsensus import domains, engine, families, graphs
 from sdconsensus.analysis import bounds, sweeps
 from sdconsensus.config import ConfigError, load_schema, validate_config
 from sdconsensus.modes import system_matrices
+from sdconsensus.settings import CertificationSettings, SearchSettings
 
 ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 SCHEMA = load_schema(ROOT / "workflow/schemas/config.schema.yaml")
@@ -55,7 +56,7 @@ def test_the_library_refuses_values_outside_their_domains(kw, match):
     args = dict(tau_bar=1.0) | kw
     tau = args.pop("tau_bar")
     with pytest.raises(domains.DomainError, match=match):
-        families.make("lifted", A, B, tau, **args)
+        families.make("lifted", A, B, tau, CertificationSettings(**args))
 
 
 # -- 2. tracebacks on huge entries, gains and grids ---------------------------------------
@@ -75,7 +76,7 @@ def test_a_system_that_overflows_over_one_interval_is_refused():
 def test_bound_grid_and_gain_domains():
     A, B = system_matrices(1.0, 2.0, "full")
     with pytest.raises(domains.DomainError, match="n_grid"):
-        bounds.mode_upper_bound(A, B, 1.0, n_grid=10 ** 9)
+        bounds.mode_upper_bound(A, B, 1.0, SearchSettings(n_grid=10 ** 9))
     for gain in (1e308, 1e5, 0.0, float("inf")):
         with pytest.raises(domains.DomainError):
             domains.check("gain", gain, "kp")

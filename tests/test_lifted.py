@@ -6,6 +6,7 @@ from sdconsensus.analysis.bounds import constant_sampling_bound, sequence_bound
 from sdconsensus.families import lifted
 from sdconsensus.graphs import from_spec, spectrum
 from sdconsensus.modes import interval_map, system_matrices
+from sdconsensus.settings import CertificationSettings
 
 LAM = spectrum(from_spec("paper").adjacency).eigenvalues[1:]
 BENCH_A = np.array([[0.0, 1.0], [0.0, -0.1]])
@@ -102,8 +103,9 @@ def test_verification_rejects_what_does_not_hold(paper_lifted):
 
 def test_backends_agree():
     A, B = system_matrices(1.0, 2.0, "full")
-    a = families.make("lifted", A, B, 1.0, cells=8, backend="clarabel").max_alpha(LAM[0])
-    b = families.make("lifted", A, B, 1.0, cells=8, backend="cvxpy").max_alpha(LAM[0])
+    a = families.make("lifted", A, B, 1.0, CertificationSettings(cells=8, backend="clarabel"))
+    b = families.make("lifted", A, B, 1.0, CertificationSettings(cells=8, backend="cvxpy"))
+    a, b = a.max_alpha(LAM[0]), b.max_alpha(LAM[0])
     assert a.alpha == pytest.approx(b.alpha, abs=5e-4)
 
 

@@ -6,6 +6,7 @@ from sdconsensus.analysis.bounds import constant_sampling_bound
 from sdconsensus.families import lmi
 from sdconsensus.graphs import from_spec, spectrum
 from sdconsensus.modes import interval_map, system_matrices
+from sdconsensus.settings import CertificationSettings
 
 PAPER_LAMBDAS = spectrum(from_spec("paper").adjacency).eigenvalues[1:]
 
@@ -84,8 +85,8 @@ def test_paper_example_values():
 def test_backends_agree():
     A, B = system_matrices(1.0, 2.0, "full")
     for method in lmi.METHODS:
-        a = families.make(method, A, B, 1.0, backend="clarabel")
-        b = families.make(method, A, B, 1.0, backend="cvxpy")
+        a = families.make(method, A, B, 1.0, CertificationSettings(backend="clarabel"))
+        b = families.make(method, A, B, 1.0, CertificationSettings(backend="cvxpy"))
         for lam in (PAPER_LAMBDAS[0], PAPER_LAMBDAS[-1]):
             assert a.max_alpha(lam).alpha == pytest.approx(b.max_alpha(lam).alpha, abs=2e-4)
             ta = a.program.solve(a.points(lam, 0.1)).t

@@ -1,5 +1,4 @@
 """The pipeline's jobs, run without Snakemake, against the stored expectations."""
-import inspect
 import re
 
 import numpy as np
@@ -7,17 +6,23 @@ import pandas as pd
 import pytest
 
 from sdconsensus import io
-from sdconsensus.analysis import evidence
+from sdconsensus.analysis.claims import audit_claims
 from sdconsensus.modes import PAPER_VARIANTS, VARIANTS
 from sdconsensus.output import tables
+from sdconsensus.settings import (
+    BracketSettings,
+    CertificationSettings,
+    SearchSettings,
+    SimulationSettings,
+)
 from sdconsensus.stages import bound_jobs as bounds
 from sdconsensus.stages import certify_jobs as certify
 from sdconsensus.stages import graph_jobs as graphs
 from sdconsensus.stages import simulation_jobs as simulate
 from sdconsensus.stages import table_jobs as tables_stage
 
-CERT = dict(kp=[1.0], kd=[2.0], tau_bar=[1.0], tol=1e-4, margin=1e-7, backend="clarabel",
-            cells=None, order=None, h_min=0.0, graph="paper")
+CERT = dict(kp=[1.0], kd=[2.0], tau_bar=[1.0], certification=CertificationSettings(),
+            graph="paper")
 METHODS = ("printed", "derived", "lifted", "polar")
 
 
@@ -35,9 +40,7 @@ def paper_tables(tmp_path_factory):
     for variant in VARIANTS:  # every variant, so that all expected rows are reproduced
         b = str(d / f"bounds_{variant}.csv")
         bounds.bounds(graph_json=str(d / "paper.json"), table=b, kp=[1.0], kd=[2.0],
-                      tau_bar=[1.0], n_grid=400, sequence_length=3, sequence_grid=24,
-                      search_length=8, search_starts=12, search_seed=1, h_min=0.0,
-                      graph="paper", variant=variant)
+                      tau_bar=[1.0], search=SearchSettings(), graph="paper", variant=variant)
         bnds.append(b)
         for method in METHODS:
             c = str(d / f"cert_{variant}_{method}.csv")
@@ -46,7 +49,7 @@ def paper_tables(tmp_path_factory):
             certs.append(c)
     tables_stage.tables(certificates=certs, bounds=bnds, modes=_table_paths(d, "modes"),
                         network=_table_paths(d, "certificates"),
-                        brackets=_table_paths(d, "brackets"), soundness_tol=1e-6)
+                        brackets=_table_paths(d, "brackets"), bracket=BracketSettings())
     return d, certs, bnds
 
 
@@ -142,7 +145,7 @@ def test_tables_are_byte_identical_on_rerun(paper_tables, tmp_path):
     d, certs, bnds = paper_tables
     tables_stage.tables(certificates=certs, bounds=bnds, modes=_table_paths(tmp_path, "modes"),
                         network=_table_paths(tmp_path, "certificates"),
-                        brackets=_table_paths(tmp_path, "brackets"), soundness_tol=1e-6)
+                        brackets=_table_paths(tmp_path, "brackets"), bracket=BracketSettings())
     for name in ("modes", "certificates", "brackets"):
         for ext in ("csv", "md", "tex"):
             assert (tmp_path / f"{name}.{ext}").read_bytes() == (d / f"{name}.{ext}").read_bytes()
@@ -199,12 +202,10 @@ def test_readme_results_table_matches_pipeline(paper_tables, root):
 
 def test_simulation_job_is_deterministic(tmp_path, paper_tables):
     d, _, _ = paper_tables
-    sim = {"kp": 1.0, "kd": 2.0, "tau_bar": 1.0, "horizon": 10.0, "dense": 5,
-           "sampling": {"law": "uniform", "low": 0.1, "high": 1.0},
-           "initial": {"x": [-5, 5], "v": [-1, 1]}}
+    sim = SimulationSettings(horizon=10.0, dense=5, low=0.1, high=1.0)
     for name, seed in (("a", 1), ("b", 1), ("c", 2)):
         simulate.simulate(graph_json=str(d / "paper.json"), npz=str(tmp_path / f"{name}.npz"),
-                          sim=sim, seed=seed, graph="paper", variant="full")
+                          simulation=sim.replace(seed=seed), graph="paper", variant="full")
     assert (tmp_path / "a.npz").read_bytes() == (tmp_path / "b.npz").read_bytes()
     a, c = io.read_npz(tmp_path / "a.npz"), io.read_npz(tmp_path / "c.npz")
     assert not np.array_equal(a["x"][0], c["x"][0])
@@ -216,7 +217,7 @@ def test_claims_audit_verdicts_from_the_tables(paper_tables):
     certs, modes = pd.read_csv(d / "certificates.csv"), pd.read_csv(d / "modes.csv")
     decay = pd.DataFrame({"variant": ["full", "position"], "rate": [0.33, 0.1746],
                           "stderr": [1e-3, 1e-6]})
-    rows = {r["id"]: r for r in evidence.audit_claims(certs, modes, decay)}
+    rows = {r["id"]: r for r in audit_claims(certs, modes, decay)}
     assert rows["alpha_full"]["verdict"] == "fails"
     assert rows["alpha_position"]["verdict"] == "fails"
     assert "printed for mode lambda_2" in rows["alpha_full"]["computed"]
@@ -225,45 +226,5 @@ def test_claims_audit_verdicts_from_the_tables(paper_tables):
     assert rows["consensus_rate"]["verdict"] == "holds"
     # a slower empirical rate than a sound certificate would flip the verdict
     slow = decay.assign(rate=[0.1, 0.1])
-    assert {r["id"]: r for r in evidence.audit_claims(certs, modes, slow)}[
+    assert {r["id"]: r for r in audit_claims(certs, modes, slow)}[
         "consensus_rate"]["verdict"] == "fails"
-
-
-# -- every rule's named items are its job's keyword arguments ----------------------
-def _rules(root):
-    """``{rule: {"names": {...}, "script": path}}`` parsed from workflow/rules/*.smk."""
-    out = {}
-    for smk in sorted((root / "workflow" / "rules").glob("*.smk")):
-        for block in re.split(r"^rule ", smk.read_text(), flags=re.M)[1:]:
-            name = block.split(":", 1)[0].strip()
-            names, wildcards, section = set(), set(), None
-            for line in block.splitlines()[1:]:
-                if re.match(r"^\S", line):
-                    break
-                m = re.match(r"^    (\w+):", line)
-                if m:
-                    section = m.group(1)
-                    continue
-                m = re.match(r"^        (\w+)=", line)
-                if m and section in ("input", "output", "params", "log"):
-                    names.add(m.group(1))
-                if section == "output" and "expand(" not in line:
-                    wildcards |= set(re.findall(r"\{(\w+)\}", line))
-            script = re.search(r'script:\s*\n\s*"\.\./\.\./scripts/(\w+)\.py"', block)
-            out[name] = {"names": names | wildcards, "script": script and script.group(1)}
-    return out
-
-
-def test_every_job_takes_exactly_its_rules_names(root):
-    import importlib
-
-    rules = _rules(root)
-    scripted = {r: v for r, v in rules.items() if v["script"]}
-    assert len(scripted) >= 20
-    for rule, info in scripted.items():
-        src = (root / "scripts" / f"{info['script']}.py").read_text()
-        module, job = re.search(r"run\((\w+)\.(\w+), smk\)", src).groups()
-        fn = getattr(importlib.import_module(f"sdconsensus.stages.{module}"), job)
-        params = inspect.signature(fn).parameters
-        assert all(p.kind is inspect.Parameter.KEYWORD_ONLY for p in params.values()), rule
-        assert set(params) == info["names"], (rule, set(params) ^ info["names"])

@@ -4,9 +4,10 @@ import pytest
 
 from sdconsensus import families
 from sdconsensus.analysis import bounds
-from sdconsensus.families import polar
+from sdconsensus.families import polar_proof as polar
 from sdconsensus.graphs import from_spec, spectrum
 from sdconsensus.modes import interval_map, system_matrices
+from sdconsensus.settings import CertificationSettings, SearchSettings
 
 LAM = spectrum(from_spec("paper").adjacency).eigenvalues[1:]
 HS = np.unique(np.concatenate([np.geomspace(1e-7, 1.0, 5000), np.linspace(1e-4, 1.0, 5000)]))
@@ -60,7 +61,7 @@ def test_order_one_is_a_quadratic_form(rng):
 def test_paper_lambda2_reaches_the_bound(full_lam2):
     """The full protocol's slowest mode: within 5 % of the best upper bound (here 1.1 %)."""
     A, Bd, res = full_lam2
-    ub = bounds.mode_upper_bound(A, Bd, 1.0, **bounds.DEFAULT_SEARCH)["upper_bound"]
+    ub = bounds.mode_upper_bound(A, Bd, 1.0, SearchSettings())["upper_bound"]
     assert res.alpha == pytest.approx(0.2929, abs=1e-3)
     assert ub == pytest.approx(0.2961, abs=5e-4)
     assert 0.95 * ub <= res.alpha <= ub
@@ -79,7 +80,7 @@ def test_certificate_decays_along_the_worst_and_random_sequences(full_lam2, rng)
     A, Bd, res = full_lam2
     c = res.certificate
     worst = bounds.parse_sequence(
-        bounds.mode_upper_bound(A, Bd, 1.0, **bounds.DEFAULT_SEARCH)["worst_sequence"])
+        bounds.mode_upper_bound(A, Bd, 1.0, SearchSettings())["worst_sequence"])
     assert worst.size > 100  # a burst of short intervals
     seqs = [np.tile(worst, 3), rng.uniform(1e-3, 1.0, 300),
             np.where(rng.random(300) < 0.5, 1.0, 1e-3)]
@@ -117,7 +118,7 @@ def test_interval_arithmetic_encloses_the_maps(rng):
     A, B = system_matrices(1.0, 2.0, "full")
     Bd = LAM[0] * B
     hs = list(rng.uniform(1e-6, 2.0, 8))
-    nodes = polar._arb_nodes(A, Bd, hs)
+    nodes = polar.map_enclosures(A, Bd, hs)
     for h, n in zip(hs, nodes, strict=True):
         Phi = interval_map(A, Bd, h)
         assert np.all(np.abs(Phi - n["mid"]) <= n["rad"] + 1e-15)
@@ -129,9 +130,9 @@ def test_minimum_interval_certifies_more_and_holds_on_its_range():
     A, B = system_matrices(1.0, 2.0, "full")
     Bd = LAM[0] * B
     h_min = 0.5
-    res = families.make("polar", A, B, 1.0, h_min=h_min).max_alpha(LAM[0])
+    res = families.make("polar", A, B, 1.0, CertificationSettings(h_min=h_min)).max_alpha(LAM[0])
     free = families.make("polar", A, B, 1.0).max_alpha(LAM[0])
-    ub = bounds.mode_upper_bound(A, Bd, 1.0, **dict(bounds.DEFAULT_SEARCH, h_min=h_min))
+    ub = bounds.mode_upper_bound(A, Bd, 1.0, SearchSettings(h_min=h_min))
     assert res.alpha > free.alpha
     assert res.alpha <= ub["upper_bound"]
     assert _worst_log_ratio(res.certificate, A, Bd, np.linspace(h_min, 1.0, 2000)) <= 0.0

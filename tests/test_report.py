@@ -8,9 +8,12 @@ import pandas as pd
 import pytest
 
 from sdconsensus import graphs, provenance
-from sdconsensus.analysis import evidence
+from sdconsensus.analysis.claims import audit_claims
+from sdconsensus.analysis.decay import FIT_SKIP, LAWS, monte_carlo, periodic_fit_modes
 from sdconsensus.config import load_schema, validate_config
 from sdconsensus.output import article as report
+from sdconsensus.output import article_checks, extensions, latex
+from sdconsensus.settings import EvidenceSettings
 
 SETTINGS_KEYS = ("tol", "margin", "lifted_cells", "polar_order", "soundness_tol", "n_grid",
                  "sequence_length", "sequence_grid", "search_length", "search_starts")
@@ -33,28 +36,28 @@ def default_settings(root):
                 sampling_low=cfg["simulation"]["sampling"]["low"],
                 sampling_high=cfg["simulation"]["sampling"]["high"],
                 check_atol=cfg["check"]["atol"], curves_tol=cfg["curves"]["tol"],
-                seed=cfg["seed"], fit_skip=evidence.FIT_SKIP)
+                seed=cfg["seed"], fit_skip=FIT_SKIP)
 
 
 @pytest.mark.parametrize("x, tex", [(1e-4, "10^{-4}"), (1e-7, "10^{-7}"), (2.5e-3,
                                     "2.5\\times 10^{-3}"), (400, "400"), (0.25, "0.25"),
                                     (5e-4, "5\\times 10^{-4}"), (0, "0"), (60.0, "60")])
 def test_tex_number(x, tex):
-    assert report.tex_number(x) == tex
+    assert latex.tex_number(x) == tex
 
 
 def test_digits_follow_the_tolerance():
-    assert [report.digits_for(t) for t in (1e-4, 1e-3, 5e-4, 1e-2)] == [4, 3, 4, 2]
+    assert [latex.digits_for(t) for t in (1e-4, 1e-3, 5e-4, 1e-2)] == [4, 3, 4, 2]
 
 
 def test_tex_escape_makes_identifiers_safe():
-    assert report.tex_escape("Linux-6.1_x86_64 #1 50%") == r"Linux-6.1\_x86\_64 \#1 50\%"
-    assert report.tex_escape(r"a\b{c}") == r"a\textbackslash{}b\{c\}"
+    assert latex.tex_escape("Linux-6.1_x86_64 #1 50%") == r"Linux-6.1\_x86\_64 \#1 50\%"
+    assert latex.tex_escape(r"a\b{c}") == r"a\textbackslash{}b\{c\}"
 
 
 def test_the_article_source_has_no_typed_numbers(root, default_settings):
     tex = (root / "paper" / "replication.tex").read_text()
-    assert report.typed_numbers(tex, default_settings) == []
+    assert article_checks.typed_numbers(tex, default_settings) == []
 
 
 @pytest.mark.parametrize("line, token", [
@@ -68,7 +71,7 @@ def test_the_article_source_has_no_typed_numbers(root, default_settings):
 def test_typed_numbers_are_found(root, default_settings, line, token):
     tex = (root / "paper" / "replication.tex").read_text()
     body = tex.replace(r"\section{Methods}", r"\section{Methods}" + "\n" + line + "\n")
-    found = report.typed_numbers(body, default_settings)
+    found = article_checks.typed_numbers(body, default_settings)
     assert len(found) == 1 and token in found[0], found
 
 
@@ -78,7 +81,7 @@ def test_typed_numbers_are_found(root, default_settings, line, token):
     r"\vspace{2pt}", r"% a comment with 0.3218 and 10^{-4}",
 ])
 def test_layout_and_mathematics_are_not_typed_numbers(default_settings, line):
-    assert report.typed_numbers(r"\begin{document}" + "\n" + line, default_settings) == []
+    assert article_checks.typed_numbers(r"\begin{document}" + "\n" + line, default_settings) == []
 
 
 def test_latex_log_problems():
@@ -90,10 +93,10 @@ def test_latex_log_problems():
         r"Package natbib Warning: Citation `zareh' on page 1 undefined on input line 9.",
         r"Underfull \hbox (badness 10000) in paragraph at lines 5--6",
     ])
-    found = report.latex_log_problems(log)
+    found = article_checks.latex_log_problems(log)
     assert len(found) == 4
     assert not any("0.51pt" in f for f in found)
-    assert report.latex_log_problems(log, overfull_pt=100) == found[2:]
+    assert article_checks.latex_log_problems(log, overfull_pt=100) == found[2:]
 
 
 def test_config_hash_ignores_key_order_but_not_values():
@@ -133,11 +136,11 @@ def test_periodic_fit_taken_apart_reproduces_the_simulated_fit():
     g = graphs.from_spec("paper")
     sp = graphs.spectrum(g.adjacency)
     seed, runs, horizon = 20140601, 2, 60.0
-    rows = evidence.monte_carlo(g.adjacency, sp.pi, sp.eigenvalues, 1.0, 2.0, 1.0, "full",
-                                runs, seed, horizon, 0.1, 1.0, worst=(0.3, "1"))
+    ev = EvidenceSettings(runs=runs, seed=seed, horizon=horizon, low=0.1, high=1.0)
+    rows = monte_carlo(g.adjacency, sp.pi, sp.eigenvalues, "full", ev, worst=(0.3, "1"))
     per = [r for r in rows if r["law"] == "periodic"]
-    fit = evidence.periodic_fit_modes(g.adjacency, 1.0, 2.0, 1.0, "full", runs, seed,
-                                      per[0]["t_start"], per[0]["t_end"])
+    fit = periodic_fit_modes(g.adjacency, 1.0, 2.0, 1.0, "full", runs, seed,
+                             per[0]["t_start"], per[0]["t_end"])
     for r, f in zip(per, fit["runs"], strict=True):
         assert f["window_rate"] == pytest.approx(r["rate"], abs=1e-9)
         assert fit["slowest_rate"] < f["long_rate"] < f["window_rate"]
@@ -168,9 +171,9 @@ def _tables(root):
                                   worst_sequence="1*3;0.001*2941") for v in best.index])
     decay = pd.DataFrame([dict(graph="paper", kp=1, kd=2, tau_bar=1, variant=v, law=law,
                                run=r, rate=0.33, stderr=1e-3, t_start=12.0, t_end=60.0)
-                          for v in ("full", "position") for law in evidence.LAWS
+                          for v in ("full", "position") for law in LAWS
                           for r in range(2)])
-    claims = pd.DataFrame(evidence.audit_claims(certs, modes, decay))
+    claims = pd.DataFrame(audit_claims(certs, modes, decay))
     claims["values"] = claims["values"].map(json.dumps)
     consensus = pd.DataFrame([dict(variant="full", intervals=36, predicted_position=0.1,
                                    simulated_position=0.1, position_error=2e-16)])
@@ -180,11 +183,11 @@ def _tables(root):
 def test_every_macro_the_article_uses_is_generated(root, default_settings):
     certs, modes, brackets, decay, claims, consensus = _tables(root)
     g = graphs.from_spec("paper")
-    fit = evidence.periodic_fit_modes(g.adjacency, 1.0, 2.0, 1.0, "full", 2, 1, 12.0, 60.0)
+    fit = periodic_fit_modes(g.adjacency, 1.0, 2.0, 1.0, "full", 2, 1, 12.0, 60.0)
     prov = provenance.collect("0123456789abcdef", 1, root)
     text = report.macros(certs, modes, decay, consensus,
                          graphs.spectrum(g.adjacency).eigenvalues.tolist(), brackets, claims,
-                         default_settings, prov, fit) + report.beyond_macro("")
+                         default_settings, prov, fit) + extensions.beyond_macro("")
     defined = set(re.findall(r"\\newcommand\{\\(\w+)\}", text))
     tex = (root / "paper" / "replication.tex").read_text()
     own = set(re.findall(r"\\newcommand\{\\(\w+)\}", tex))
@@ -223,12 +226,12 @@ def _async_row(**kw):
 
 
 def test_extensions_are_empty_without_extensions():
-    assert report.extensions_text({}) == ""
-    assert report.beyond_macro("") == "\\newcommand{\\beyondSentence}{}\n"
+    assert extensions.extensions_text({}) == ""
+    assert extensions.beyond_macro("") == "\\newcommand{\\beyondSentence}{}\n"
 
 
 def test_design_text_states_the_certified_speedup_and_the_box_edge():
-    text = report.extensions_text({"design": pd.DataFrame([_design_row(),
+    text = extensions.extensions_text({"design": pd.DataFrame([_design_row(),
                                                            _design_row(variant="position",
                                                                        at_box_edge=True)])})
     assert "1.04 times the 0.2651 certified" in text
@@ -238,7 +241,7 @@ def test_design_text_states_the_certified_speedup_and_the_box_edge():
 
 
 def test_design_text_refuses_an_inconsistent_optimum():
-    text = report.extensions_text({"design": pd.DataFrame([_design_row(consistent=False)])})
+    text = extensions.extensions_text({"design": pd.DataFrame([_design_row(consistent=False)])})
     assert "not sound" in text and "times the" not in text
 
 
@@ -254,7 +257,7 @@ def test_design_text_refuses_an_inconsistent_optimum():
      "none can be"),
 ])
 def test_async_text_follows_the_data(row, words, absent):
-    text = report.extensions_text({"asynchronous": pd.DataFrame([row])}, settings={
+    text = extensions.extensions_text({"asynchronous": pd.DataFrame([row])}, settings={
         "async_tol": 1e-3})
     assert words in text and absent not in text
 
@@ -272,15 +275,15 @@ def test_self_sampled_text_branches():
                 best_alpha=0.1745, upper_bound=0.1745)
     pos = dict(base, variant="self_sampled_position", protocol="y", best_alpha=0.2104,
                best_method="lifted", lifted=0.2104, upper_bound=0.2104)
-    text = report.extensions_text({"protocols": pd.DataFrame([unstable, orig, pos])})
+    text = extensions.extensions_text({"protocols": pd.DataFrame([unstable, orig, pos])})
     assert "grows at 1.1974" in text and "1.21 times the bound" in text
     assert "position-only & continuous" in text
-    text = report.extensions_text({"protocols": pd.DataFrame([stable, orig])})
+    text = extensions.extensions_text({"protocols": pd.DataFrame([stable, orig])})
     assert "No valid method certifies" in text and "certifies not certified" not in text
 
 
 def test_rates_that_round_to_zero_print_as_zero():
-    assert report._f(-5.8e-15) == "0.0000" and report._f(-0.2) == "$-$0.2000"
+    assert latex.tex_fixed(-5.8e-15) == "0.0000" and latex.tex_fixed(-0.2) == "$-$0.2000"
 
 
 def test_design_table_row_flags_the_box_edge():

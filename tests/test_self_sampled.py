@@ -26,6 +26,8 @@ from sdconsensus.modes import (
     system_matrices,
 )
 from sdconsensus.output import tables
+from sdconsensus.paper_facts import paper_claim
+from sdconsensus.settings import CertificationSettings, SearchSettings
 from sdconsensus.simulate import initial_conditions, sampling_intervals, simulate
 
 KP, KD = 1.0, 2.0
@@ -126,7 +128,7 @@ def paper_rows():
     out = {}
     for variant in SELF_SAMPLED_VARIANTS:
         bnd = certify.bound_modes_table("paper", eig, [KP], [KD], [1.0], variant,
-                                        **bounds.DEFAULT_SEARCH)
+                                        SearchSettings())
         certs = [r for m in VALID_METHODS
                  for r in certify.certify_modes_table("paper", eig, [KP], [KD], [1.0], variant,
                                                       m)]
@@ -174,11 +176,13 @@ def test_paper_example_values(paper_rows):
 
 def test_interval_certificate_maps_lambda_to_the_shifted_factor():
     A, B = system_matrices(KP, KD, "self_sampled_position")
-    res = max_alpha_interval(A, B, 1.0, -0.5, 0.6, tol=1e-3, variant="self_sampled_position")
+    res = max_alpha_interval(A, B, 1.0, -0.5, 0.6, certification=CertificationSettings(tol=1e-3),
+                             variant="self_sampled_position")
     assert res.alpha is not None and res.pieces[0][0] == -0.5 and res.pieces[-1][1] == 0.6
-    fam_lo = certify.system_max_alpha(A, (0.6 - 1.0) * B, 1.0, "derived", tol=1e-3)
+    fam_lo = certify.system_max_alpha(A, (0.6 - 1.0) * B, 1.0, "derived",
+                                      CertificationSettings(tol=1e-3))
     assert res.alpha <= fam_lo.alpha + 1e-3
-    bound = bounds.mode_upper_bound(A, (0.6 - 1.0) * B, 1.0, **bounds.DEFAULT_SEARCH)
+    bound = bounds.mode_upper_bound(A, (0.6 - 1.0) * B, 1.0, SearchSettings())
     assert res.alpha <= bound["upper_bound"]
 
 
@@ -228,4 +232,4 @@ def test_protocol_comparison_table():
     assert df.loc["self_sampled_position", "own_state"] == "sampled"
     assert df.loc["self_sampled", "protocol"] == "self-sampled (full)"
     assert pd.isna(df.loc["self_sampled", "bound_vs_paper"])  # no full row in this table
-    assert tables.paper_claim("paper", 1, 2, 1, "self_sampled") is None
+    assert paper_claim("paper", 1, 2, 1, "self_sampled") is None

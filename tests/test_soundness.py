@@ -4,6 +4,7 @@ import pytest
 
 from sdconsensus import families
 from sdconsensus.analysis import bounds
+from sdconsensus.settings import SearchSettings
 
 
 def _random_system(rng, m):
@@ -22,7 +23,7 @@ def test_valid_certificates_never_exceed_the_bounds(m, count):
     for _ in range(count):
         A, Bd = _random_system(rng, m)
         tau = float(rng.uniform(0.1, 1.0))
-        ub = bounds.mode_upper_bound(A, Bd, tau, **bounds.DEFAULT_SEARCH)["upper_bound"]
+        ub = bounds.mode_upper_bound(A, Bd, tau, SearchSettings())["upper_bound"]
         for method in families.VALID_METHODS:
             if method == "polar" and m != 2:
                 continue

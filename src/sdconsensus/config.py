@@ -29,8 +29,24 @@ class ConfigError(ValueError):
 
 
 def load_schema(path) -> dict:
-    """Read a JSON schema written as YAML."""
-    return yaml.safe_load(pathlib.Path(path).read_text())
+    """Read a JSON schema written as YAML, with the defaults of the settings objects.
+
+    The keys that a settings object carries (:data:`sdconsensus.settings.SCHEMA_DEFAULTS`)
+    take their defaults from its dataclass, the one place they are written; the schema
+    file must not state them again.
+    """
+    from sdconsensus.settings import schema_defaults
+
+    schema = yaml.safe_load(pathlib.Path(path).read_text())
+    for keys, default in schema_defaults().items():
+        node = schema
+        for k in keys:
+            node = node["properties"][k]
+        if "default" in node:
+            raise ConfigError(f"schema {path}: '{'.'.join(keys)}' states a default; it comes "
+                              "from sdconsensus.settings")
+        node["default"] = copy.deepcopy(default)
+    return schema
 
 
 def _resolve(schema, root):
@@ -202,10 +218,12 @@ def _semantic_checks(cfg):
     for key, values in taus:
         listed = isinstance(values, list)
         for i, tau in enumerate(values if listed else [values]):
-            if not h_min < tau:
-                where = f"{key}.{i}" if listed else key
+            where = f"{key}.{i}" if listed else key
+            try:
+                domains.check_h_min(h_min, tau, f"config key '{where}'")
+            except domains.DomainError:
                 raise ConfigError(f"config key '{where}': {tau!r} is not above h_min = "
-                                  f"{h_min!r} (every tau_bar must exceed h_min)")
+                                  f"{h_min!r} (every tau_bar must exceed h_min)") from None
     if cfg["curves"]["graph"] not in cfg["graphs"]:
         raise ConfigError(f"config key 'curves.graph': {cfg['curves']['graph']!r} is not "
                           "listed in graphs")
@@ -297,10 +315,13 @@ def _check_beyond(cfg):
             a["low"] = a["tau_bar"] / 10
         if a["high"] is None:
             a["high"] = a["tau_bar"]
-        if a["horizon"] < 10 * a["tau_bar"]:
+        try:
+            domains.check_horizon(a["horizon"], a["tau_bar"], "config key 'asynchronous.horizon'")
+        except domains.DomainError:
+            least = domains.MIN_HORIZON_TAU_BARS
             raise ConfigError(f"config key 'asynchronous.horizon': {a['horizon']} s is too short "
-                              f"to fit a decay rate (at least 10 tau_bar = "
-                              f"{10 * a['tau_bar']:g} s)")
+                              f"to fit a decay rate (at least {least} tau_bar = "
+                              f"{least * a['tau_bar']:g} s)") from None
         if not 0 < a["low"] <= a["high"] <= a["tau_bar"]:
             raise ConfigError(f"config key 'asynchronous.low': the law needs 0 < low <= high "
                               f"<= tau_bar, got low={a['low']}, high={a['high']}, "

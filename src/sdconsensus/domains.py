@@ -197,10 +197,8 @@ def check_h_min(h_min, tau_bars, name="h_min"):
     return h_min
 
 
-def check_sampling_law(law, low, high, tau_bar, name="sampling law"):
-    """A law's bounds: ``0 < low ≤ high ≤ τ̄`` (``law``: ``uniform`` or ``periodic``)."""
-    if law not in ("uniform", "periodic"):
-        raise DomainError(f"{name}: {law!r} is not one of uniform, periodic")
+def check_sampling_law(low, high, tau_bar, name="sampling law"):
+    """A sampling law's bounds: ``0 < low ≤ high ≤ τ̄`` (s)."""
     if not (0 < low <= high <= tau_bar):
         raise DomainError(f"{name}: needs 0 < low <= high <= tau_bar, got low={low}, "
                           f"high={high}, tau_bar={tau_bar}")
@@ -212,3 +210,24 @@ def check_horizon(horizon, tau_bar, name="horizon"):
         raise DomainError(f"{name}: {horizon:g} s is too short to fit a decay rate; give at "
                           f"least {MIN_HORIZON_TAU_BARS} tau_bar = "
                           f"{MIN_HORIZON_TAU_BARS * tau_bar:g} s")
+
+
+def check_pair(value, kind, name, parts=("kp", "kd")):
+    """Two numbers of the domain ``kind``, named ``"{name} {part}"`` in errors (a tuple)."""
+    try:
+        a, b = value
+    except (TypeError, ValueError):
+        raise DomainError(f"{name}: {value!r} is not a pair ({', '.join(parts)})") from None
+    return check(kind, a, f"{name} {parts[0]}"), check(kind, b, f"{name} {parts[1]}")
+
+
+def check_range(value, kind, name):
+    """An interval ``(low, high)`` of the domain ``kind`` with low below high (a tuple)."""
+    try:
+        lo, hi = value
+    except (TypeError, ValueError):
+        raise DomainError(f"{name}: {value!r} is not a pair (low, high)") from None
+    lo, hi = check(kind, lo, f"{name} low end"), check(kind, hi, f"{name} high end")
+    if not lo < hi:
+        raise DomainError(f"{name}: low end {lo:g} is not below high end {hi:g}")
+    return lo, hi

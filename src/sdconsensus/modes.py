@@ -21,10 +21,13 @@ from scipy.linalg import expm
 PAPER_VARIANTS = ("full", "position")
 SELF_SAMPLED_VARIANTS = ("self_sampled", "self_sampled_position")
 VARIANTS = PAPER_VARIANTS + SELF_SAMPLED_VARIANTS
-#: readable names for legends, titles and tables
-VARIANT_LABELS = {"full": "full", "position": "position",
-                  "self_sampled": "self-sampled (full)",
-                  "self_sampled_position": "self-sampled (position)"}
+#: readable names of each variant: ``(label, prose name)``, the label for legends, titles
+#: and tables, the prose name for running text (the article's sentences and tables)
+VARIANT_LABELS = {"full": ("full", "full"),
+                  "position": ("position", "position-only"),
+                  "self_sampled": ("self-sampled (full)", "self-sampled"),
+                  "self_sampled_position": ("self-sampled (position)",
+                                            "self-sampled, position-only")}
 
 
 def check_variant(variant: str) -> str:
@@ -36,7 +39,12 @@ def check_variant(variant: str) -> str:
 
 def variant_label(variant: str) -> str:
     """The readable name of a variant, e.g. ``self-sampled (full)``."""
-    return VARIANT_LABELS[check_variant(variant)]
+    return VARIANT_LABELS[check_variant(variant)][0]
+
+
+def variant_prose_name(variant: str) -> str:
+    """The name of a variant in running text, e.g. ``self-sampled, position-only``."""
+    return VARIANT_LABELS[check_variant(variant)][1]
 
 
 def system_matrices(kp: float, kd: float, variant: str = "full"):

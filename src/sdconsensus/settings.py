@@ -1,19 +1,21 @@
 """Settings objects: the only defaults of the library, the pipeline and the CLI.
 
-Each group of settings that travels together is one frozen dataclass.  It is built
-by exactly one function from the validated ``config.yaml`` (``from_config``) and by
-one from the command line's parsed flags (``from_args``); the stages, the library and
-the CLI pass it whole instead of its fields one by one.  Every field is checked
-against its domain (:data:`sdconsensus.domains.DOMAINS`) when the object is made, so
-a bad value is refused with one line naming it wherever it comes from.
+Each group of settings that travels together is one frozen dataclass.  It is built by
+one function from the validated ``config.yaml`` (:meth:`Settings.from_config`) and by one
+from the command line's parsed flags (:meth:`Settings.from_args`); the stages, the library
+and the CLI pass it whole instead of its fields one by one.  Every field is checked
+against its domain (:data:`sdconsensus.domains.DOMAINS`) when the object is made, so a
+bad value is refused with one line naming it, wherever it comes from.
 
-The config schema (``workflow/schemas/config.schema.yaml``) takes its defaults for
-these keys from here (:func:`schema_defaults`), so the two cannot disagree.
+Each field names the config key it is read from (:func:`setting`).  The config schema
+(``workflow/schemas/config.schema.yaml``) takes the defaults of those keys from here
+(:func:`schema_defaults`, used by :func:`sdconsensus.config.load_schema`), so the two
+cannot disagree.
 
-Snakemake passes a settings object to a job as a plain mapping
-(:meth:`Settings.as_params`), which is what its ``params:`` compare to decide a
-rerun; the job entry (:func:`sdconsensus.stages.run_job`) turns it back into the
-object by the parameter's name (:data:`BY_NAME`).
+Snakemake passes a settings object to a job as a plain mapping (:meth:`Settings.as_params`),
+which is what its ``params:`` compare to decide a rerun; the job entry
+(:func:`sdconsensus.stages.run_job`) turns it back into the object by the parameter's name
+(:data:`BY_NAME`).
 """
 
 from __future__ import annotations
@@ -27,30 +29,75 @@ from sdconsensus import domains
 DEFAULT_SEED = 20140601
 
 
-class Settings:
-    """Common behaviour: domain checks on creation, mapping form for Snakemake."""
+def setting(*key, default=dataclasses.MISSING, domain=None, flag=None, factory=None):
+    """A settings field read from config key ``key`` (a path of names; none: a setting of
+    the library and the CLI only).
 
-    #: field name -> domain name in :data:`domains.DOMAINS` (checked on creation)
-    DOMAINS: dict = {}
+    ``domain`` names the field's entry of :data:`domains.DOMAINS` (each value of a tuple
+    is checked); ``flag`` the parsed command-line flag that sets it (default: the
+    field's own name; ``""``: no flag); ``factory`` makes the default when it is not a
+    constant.
+    """
+    meta = {"config": key or None, "domain": domain, "flag": flag}
+    if factory is not None:
+        return dataclasses.field(default_factory=factory, metadata=meta)
+    return dataclasses.field(default=default, metadata=meta)
+
+
+class Settings:
+    """What every settings class shares: checks on creation, the config and flag builders,
+    the mapping form for Snakemake."""
 
     def __post_init__(self):
-        for name, kind in self.DOMAINS.items():
-            value = getattr(self, name)
-            values = value if isinstance(value, tuple) else (value,)
-            checked = tuple(domains.check(kind, v, name) for v in values)
-            object.__setattr__(self, name, checked if isinstance(value, tuple) else checked[0])
+        for f in dataclasses.fields(self):
+            kind = f.metadata.get("domain")
+            value = getattr(self, f.name)
+            if kind is None or value is None:
+                continue
+            if isinstance(value, (tuple, list)):
+                value = tuple(domains.check(kind, v, f.name) for v in value)
+            else:
+                value = domains.check(kind, value, f.name)
+            object.__setattr__(self, f.name, value)
         self.check()
 
     def check(self):
         """Conditions between fields (a subclass's); raise :class:`domains.DomainError`."""
 
+    @classmethod
+    def from_config(cls, config, **overrides):
+        """From a validated config (every key present): each field from its key, unless
+        given in ``overrides`` (say the curves' own tolerance)."""
+        values = {}
+        for f in dataclasses.fields(cls):
+            if f.name in overrides:
+                values[f.name] = overrides.pop(f.name)
+                continue
+            node = config
+            for k in f.metadata["config"] or ():
+                node = node.get(k) if isinstance(node, dict) else None
+            if f.metadata["config"] and node is not None:
+                values[f.name] = tuple(node) if isinstance(node, list) else node
+        if overrides:
+            raise TypeError(f"{cls.__name__}: unknown settings {sorted(overrides)}")
+        return cls(**values)
+
+    @classmethod
+    def from_args(cls, args):
+        """From parsed flags: each field from its flag where the command has it and it was
+        given a value; the default otherwise."""
+        values = {}
+        for f in dataclasses.fields(cls):
+            flag = f.metadata.get("flag")
+            value = None if flag == "" else getattr(args, flag or f.name, None)
+            if value is not None:
+                values[f.name] = tuple(value) if isinstance(value, list) else value
+        return cls(**values)
+
     def as_params(self) -> dict:
         """The settings as a plain, sorted mapping (tuples as lists), for ``params:``."""
-        out = {}
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            out[f.name] = list(v) if isinstance(v, tuple) else v
-        return dict(sorted(out.items()))
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in sorted(out.items())}
 
     @classmethod
     def from_params(cls, params: dict):
@@ -86,38 +133,19 @@ class CertificationSettings(Settings):
         Smallest admissible sampling interval (s); 0 admits every interval in (0, τ̄].
     """
 
-    tol: float = 1e-4
-    margin: float = 1e-7
-    backend: str = "clarabel"
-    cells: int = 32
-    order: int = 8
-    h_min: float = 0.0
+    tol: float = setting("certify", "tol", default=1e-4, domain="tol")
+    margin: float = setting("certify", "margin", default=1e-7, domain="margin")
+    backend: str = setting("certify", "backend", default="clarabel")
+    cells: int = setting("certify", "lifted_cells", default=32, domain="cells")
+    order: int = setting("certify", "polar_order", default=8, domain="order")
+    h_min: float = setting("h_min", default=0.0, domain="h_min")
 
-    DOMAINS = {"tol": "tol", "margin": "margin", "cells": "cells", "order": "order",
-               "h_min": "h_min"}
     BACKENDS = ("clarabel", "cvxpy")
 
     def check(self):
         if self.backend not in self.BACKENDS:
             raise domains.DomainError(f"backend: {self.backend!r} is not one of "
                                       f"{', '.join(self.BACKENDS)}")
-
-    @classmethod
-    def from_config(cls, config, tol=None):
-        """From the config's ``certify:`` section and ``h_min`` (``tol`` overrides)."""
-        c = config["certify"]
-        return cls(tol=c["tol"] if tol is None else tol, margin=c["margin"],
-                   backend=c["backend"], cells=c["lifted_cells"], order=c["polar_order"],
-                   h_min=config["h_min"])
-
-    @classmethod
-    def from_args(cls, args):
-        """From the flags ``--tol --margin --backend --cells --order --h-min`` (those given)."""
-        d = cls()
-        return cls(tol=_flag(args, "tol", d.tol), margin=_flag(args, "margin", d.margin),
-                   backend=_flag(args, "backend", d.backend),
-                   cells=_flag(args, "cells", d.cells), order=_flag(args, "order", d.order),
-                   h_min=_flag(args, "h_min", d.h_min))
 
 
 @dataclass(frozen=True)
@@ -128,13 +156,12 @@ class SearchSettings(Settings):
     ----------
     n_grid : int
         Constant sampling intervals ``h`` in ``(h_min, τ̄]`` tried.
-    sequence_length : int
-        Periodic sequences of up to this many intervals, searched on a grid of
+    sequence_length, sequence_grid : int
+        Periodic sequences of up to ``sequence_length`` intervals, searched on a grid of
         ``sequence_grid`` points per interval.
-    sequence_grid : int
     search_length : int
-        Longest sequence of the local search that mixes τ̄-long intervals with bursts
-        of short ones (0: no such search).
+        Longest sequence of the local search that mixes τ̄-long intervals with bursts of
+        short ones (0: no such search).
     search_starts : int
         Seeded starting points of that search per length.
     seed : int
@@ -143,64 +170,32 @@ class SearchSettings(Settings):
         Smallest admissible sampling interval (s).
     """
 
-    n_grid: int = 400
-    sequence_length: int = 3
-    sequence_grid: int = 24
-    search_length: int = 8
-    search_starts: int = 12
-    seed: int = 1
-    h_min: float = 0.0
-
-    DOMAINS = {"n_grid": "n_grid", "sequence_length": "sequence_length",
-               "sequence_grid": "sequence_grid", "search_length": "search_length",
-               "search_starts": "search_starts", "seed": "seed", "h_min": "h_min"}
-
-    def as_bound_options(self) -> dict:
-        """The keywords of :func:`sdconsensus.analysis.bounds.mode_upper_bound`."""
-        return dict(n_grid=self.n_grid, sequence_length=self.sequence_length,
-                    sequence_grid=self.sequence_grid, search_length=self.search_length,
-                    search_starts=self.search_starts, seed=self.seed, h_min=self.h_min)
-
-    @classmethod
-    def from_config(cls, config, search_length=None, search_starts=None):
-        """From the config's ``bounds:`` section and ``h_min`` (the curves shorten the
-        burst search with their own ``search_length`` and ``search_starts``)."""
-        b = config["bounds"]
-        return cls(n_grid=b["n_grid"], sequence_length=b["sequence_length"],
-                   sequence_grid=b["sequence_grid"],
-                   search_length=b["search_length"] if search_length is None else search_length,
-                   search_starts=b["search_starts"] if search_starts is None else search_starts,
-                   seed=b["search_seed"], h_min=config["h_min"])
-
-    @classmethod
-    def from_args(cls, args):
-        """From ``--n-grid --h-min`` (the rest: the pipeline's defaults)."""
-        d = cls()
-        return cls(n_grid=_flag(args, "n_grid", d.n_grid), h_min=_flag(args, "h_min", d.h_min))
+    n_grid: int = setting("bounds", "n_grid", default=400, domain="n_grid")
+    sequence_length: int = setting("bounds", "sequence_length", default=3,
+                                   domain="sequence_length", flag="")
+    sequence_grid: int = setting("bounds", "sequence_grid", default=24, domain="sequence_grid",
+                                 flag="")
+    search_length: int = setting("bounds", "search_length", default=8, domain="search_length",
+                                 flag="")
+    search_starts: int = setting("bounds", "search_starts", default=12, domain="search_starts",
+                                 flag="")
+    seed: int = setting("bounds", "search_seed", default=1, domain="seed", flag="")
+    h_min: float = setting("h_min", default=0.0, domain="h_min")
 
 
 @dataclass(frozen=True)
 class BracketSettings(Settings):
-    """How certificates and bounds are compared.
+    """How certificates are judged against the bounds.
 
     Attributes
     ----------
     soundness_tol : float
-        A certificate above the best upper bound by more than this (1/s) is
-        inconsistent (unsound if its method claims a proof).
+        A certificate above the best upper bound by more than this (1/s) is inconsistent
+        (and unsound, if its method claims a proof).
     """
 
-    soundness_tol: float = 1e-6
-
-    DOMAINS = {"soundness_tol": "soundness_tol"}
-
-    @classmethod
-    def from_config(cls, config):
-        return cls(soundness_tol=config["bounds"]["soundness_tol"])
-
-    @classmethod
-    def from_args(cls, args):
-        return cls(soundness_tol=_flag(args, "soundness_tol", cls().soundness_tol))
+    soundness_tol: float = setting("bounds", "soundness_tol", default=1e-6,
+                                   domain="soundness_tol")
 
 
 @dataclass(frozen=True)
@@ -219,68 +214,79 @@ class SimulationSettings(Settings):
         Output points per sampling interval.
     law : {"uniform", "periodic"}
         Intervals uniform on ``[low, high]``, or all equal to ``high``.
-    low, high : float
-        The law's bounds (s), ``0 < low ≤ high ≤ τ̄``.
+    low, high : float, optional
+        The law's bounds (s), ``0 < low ≤ high ≤ τ̄``; default τ̄/10 and τ̄.
     x_range, v_range : (float, float)
         Initial positions (m) and velocities (m/s), uniform on these.
     seed : int
-        Root seed (each graph draws from its own stream of it).
+        Root seed (each graph draws from a stream of its own).
     """
 
-    kp: float = 1.0
-    kd: float = 2.0
-    tau_bar: float = 1.0
-    horizon: float = 20.0
-    dense: int = 20
-    law: str = "uniform"
-    low: float = 0.1
-    high: float = 1.0
-    x_range: tuple = (-5.0, 5.0)
-    v_range: tuple = (-1.0, 1.0)
-    seed: int = DEFAULT_SEED
-
-    DOMAINS = {"kp": "gain", "kd": "gain", "tau_bar": "tau_bar", "horizon": "horizon",
-               "dense": "dense", "low": "interval", "high": "interval", "x_range": "state",
-               "v_range": "state", "seed": "seed"}
+    kp: float = setting("simulation", "kp", default=1.0, domain="gain")
+    kd: float = setting("simulation", "kd", default=2.0, domain="gain")
+    tau_bar: float = setting("simulation", "tau_bar", default=1.0, domain="tau_bar")
+    horizon: float = setting("simulation", "horizon", default=20.0, domain="horizon")
+    dense: int = setting("simulation", "dense", default=20, domain="dense")
+    law: str = setting("simulation", "sampling", "law", default="uniform")
+    low: float | None = setting("simulation", "sampling", "low", default=None,
+                                domain="interval")
+    high: float | None = setting("simulation", "sampling", "high", default=None,
+                                 domain="interval")
+    x_range: tuple = setting("simulation", "initial", "x", default=(-5.0, 5.0), domain="state")
+    v_range: tuple = setting("simulation", "initial", "v", default=(-1.0, 1.0), domain="state")
+    seed: int = setting("seed", default=DEFAULT_SEED, domain="seed")
 
     def check(self):
-        domains.check_sampling_law(self.law, self.low, self.high, self.tau_bar)
+        from sdconsensus.simulate import SAMPLING_LAWS
 
-    @classmethod
-    def from_config(cls, config):
-        s = config["simulation"]
-        return cls(kp=s["kp"], kd=s["kd"], tau_bar=s["tau_bar"], horizon=s["horizon"],
-                   dense=s["dense"], law=s["sampling"]["law"], low=s["sampling"]["low"],
-                   high=s["sampling"]["high"], x_range=tuple(s["initial"]["x"]),
-                   v_range=tuple(s["initial"]["v"]), seed=config["seed"])
+        if self.law not in SAMPLING_LAWS:
+            raise domains.DomainError(f"law: {self.law!r} is not one of "
+                                      f"{', '.join(SAMPLING_LAWS)}")
+        _resolve_law_bounds(self)
 
 
 @dataclass(frozen=True)
 class EvidenceSettings(Settings):
-    """The Monte Carlo runs behind the decay table (with the simulation's gains).
+    """The Monte Carlo runs behind the decay table (the simulation's gains and law).
 
     Attributes
     ----------
+    kp, kd : float
+        Gains.
+    tau_bar : float
+        Largest sampling interval (s).
+    low, high : float, optional
+        Bounds of the uniform sampling law (s), ``0 < low ≤ high ≤ τ̄``; default τ̄/10 and τ̄.
     runs : int
         Seeded runs per sampling law.
     horizon : float
         Simulated time of a run (s).
+    seed : int
+        Root seed.
     """
 
-    runs: int = 4
-    horizon: float = 60.0
+    kp: float = setting("simulation", "kp", default=SimulationSettings.kp, domain="gain")
+    kd: float = setting("simulation", "kd", default=SimulationSettings.kd, domain="gain")
+    tau_bar: float = setting("simulation", "tau_bar", default=SimulationSettings.tau_bar,
+                             domain="tau_bar")
+    low: float | None = setting("simulation", "sampling", "low", default=None,
+                                domain="interval")
+    high: float | None = setting("simulation", "sampling", "high", default=None,
+                                 domain="interval")
+    runs: int = setting("evidence", "runs", default=4, domain="runs")
+    horizon: float = setting("evidence", "horizon", default=60.0, domain="horizon")
+    seed: int = setting("seed", default=DEFAULT_SEED, domain="seed")
 
-    DOMAINS = {"runs": "runs", "horizon": "horizon"}
-
-    @classmethod
-    def from_config(cls, config):
-        e = config["evidence"]
-        return cls(runs=e["runs"], horizon=e["horizon"])
+    def check(self):
+        _resolve_law_bounds(self)
 
 
 @dataclass(frozen=True)
 class DesignSettings(Settings):
     """The search for the gains with the best valid certified network rate.
+
+    The certificates' own settings (tolerance included) travel beside these as a
+    :class:`CertificationSettings`, the bounds' as a :class:`SearchSettings`.
 
     Attributes
     ----------
@@ -291,11 +297,9 @@ class DesignSettings(Settings):
     kp_range, kd_range : (float, float)
         The search box.
     grid : (int, int)
-        Coarse log-spaced grid points in k_p and k_d.
-    tol : float
-        Bisection tolerance on α (1/s).
-    compare : (float, float)
-        Gains to compare with (the paper's).
+        Coarse log-spaced grid points in k_p and k_d (one number: both).
+    compare : (float, float) or None
+        Gains to compare with (the paper's); ``None``: no comparison.
     refine : bool
         Refine the best cells by Nelder–Mead in ``ln k``.
     starts, max_restarts, max_evaluations : int
@@ -304,57 +308,41 @@ class DesignSettings(Settings):
         Smallest refinement step in ``ln k``.
     """
 
-    tau_bar: float = 1.0
-    methods: tuple = ("derived", "lifted")
-    kp_range: tuple = (0.1, 10.0)
-    kd_range: tuple = (0.1, 10.0)
-    grid: tuple = (9, 9)
-    tol: float = 1e-4
-    compare: tuple = (1.0, 2.0)
-    refine: bool = True
-    starts: int = 2
-    max_restarts: int = 3
-    min_step: float = 2e-3
-    max_evaluations: int = 400
-
-    DOMAINS = {"tau_bar": "tau_bar", "kp_range": "gain", "kd_range": "gain",
-               "grid": "design_grid", "tol": "tol", "compare": "gain",
-               "starts": "design_starts", "max_restarts": "design_restarts",
-               "min_step": "design_min_step", "max_evaluations": "design_evaluations"}
+    tau_bar: float = setting("design", "tau_bar", default=1.0, domain="tau_bar")
+    methods: tuple = setting("design", "methods", default=("derived", "lifted"), flag="method")
+    kp_range: tuple = setting("design", "kp_range", default=(0.1, 10.0))
+    kd_range: tuple = setting("design", "kd_range", default=(0.1, 10.0))
+    grid: tuple = setting("design", "grid", default=(9, 9))
+    compare: tuple | None = setting("design", "compare", default=(1.0, 2.0))
+    refine: bool = setting(default=True)
+    starts: int = setting(default=2, domain="design_starts")
+    max_restarts: int = setting(default=3, domain="design_restarts")
+    min_step: float = setting(default=2e-3, domain="design_min_step")
+    max_evaluations: int = setting(default=400,
+                                   domain="design_evaluations")
 
     def check(self):
-        from sdconsensus.families import VALID_METHODS
+        from sdconsensus.families import check_valid_methods
 
-        methods = (self.methods,) if isinstance(self.methods, str) else tuple(self.methods)
-        object.__setattr__(self, "methods", methods)
-        bad = [m for m in methods if m not in VALID_METHODS]
-        if bad or not methods:
-            raise domains.DomainError(f"methods: {list(methods)!r} must be valid methods, "
-                                      f"some of {', '.join(VALID_METHODS)}")
-        for name in ("kp_range", "kd_range", "grid", "compare"):
-            if len(getattr(self, name)) != 2:
-                raise domains.DomainError(f"{name}: {getattr(self, name)!r} is not a pair")
-        for name in ("kp_range", "kd_range"):
-            lo, hi = getattr(self, name)
-            if not lo < hi:
-                raise domains.DomainError(f"{name}: {lo:g} is not below {hi:g}")
+        grid = self.grid
+        if isinstance(grid, (int, float, str)):
+            grid = (grid, grid)
+        checked = dict(
+            methods=check_valid_methods(self.methods),
+            kp_range=domains.check_range(self.kp_range, "gain", "kp_range"),
+            kd_range=domains.check_range(self.kd_range, "gain", "kd_range"),
+            grid=domains.check_pair(grid, "design_grid", "grid", ("(k_p points)",
+                                                                 "(k_d points)")),
+            compare=None if self.compare is None else domains.check_pair(
+                self.compare, "gain", "compare"))
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
 
-    @classmethod
-    def from_config(cls, config):
-        d = config["design"]
-        return cls(tau_bar=d["tau_bar"], methods=tuple(d["methods"]),
-                   kp_range=tuple(d["kp_range"]), kd_range=tuple(d["kd_range"]),
-                   grid=tuple(d["grid"]), tol=d["tol"], compare=tuple(d["compare"]))
 
-    @classmethod
-    def from_args(cls, args):
-        d = cls()
-        return cls(tau_bar=_flag(args, "tau_bar", d.tau_bar),
-                   methods=tuple(_flag(args, "method", d.methods)),
-                   kp_range=tuple(_flag(args, "kp_range", d.kp_range)),
-                   kd_range=tuple(_flag(args, "kd_range", d.kd_range)),
-                   grid=tuple(_flag(args, "grid", d.grid)), tol=_flag(args, "tol", d.tol),
-                   compare=tuple(_flag(args, "compare", d.compare)))
+def _async_laws() -> tuple:
+    from sdconsensus.asynchronous import ASYNC_LAWS
+
+    return tuple(ASYNC_LAWS)
 
 
 @dataclass(frozen=True)
@@ -368,11 +356,11 @@ class AsyncSettings(Settings):
     tau_bar : float
         Largest broadcast interval of every agent (s).
     laws : tuple of str
-        Per-agent sampling laws of the Monte Carlo runs.
+        Per-agent sampling laws of the Monte Carlo runs (default all of them).
     runs : int
         Seeded runs per law.
     horizon : float
-        Simulated time of a run (s), at least ``MIN_HORIZON_TAU_BARS`` τ̄.
+        Simulated time of a run (s), at least ``domains.MIN_HORIZON_TAU_BARS`` τ̄.
     low, high : float
         The uniform law's bounds and the fast agents' interval (s).
     tol : float
@@ -387,24 +375,21 @@ class AsyncSettings(Settings):
         Root seed.
     """
 
-    kp: float = 1.0
-    kd: float = 2.0
-    tau_bar: float = 1.0
-    laws: tuple = ("uniform", "periodic", "staggered", "phases", "mixed", "fast")
-    runs: int = 4
-    horizon: float = 60.0
-    low: float = 0.1
-    high: float = 1.0
-    tol: float = 1e-3
-    certify_max_agents: int = 8
-    bound_starts: int = 4
-    certify: bool = True
-    seed: int = DEFAULT_SEED
-
-    DOMAINS = {"kp": "gain", "kd": "gain", "tau_bar": "tau_bar", "runs": "runs",
-               "horizon": "horizon", "low": "interval", "high": "interval", "tol": "tol",
-               "certify_max_agents": "async_certify_agents", "bound_starts": "bound_starts",
-               "seed": "seed"}
+    kp: float = setting("asynchronous", "kp", default=1.0, domain="gain")
+    kd: float = setting("asynchronous", "kd", default=2.0, domain="gain")
+    tau_bar: float = setting("asynchronous", "tau_bar", default=1.0, domain="tau_bar")
+    laws: tuple = setting("asynchronous", "laws", factory=_async_laws)
+    runs: int = setting("asynchronous", "runs", default=4, domain="runs")
+    horizon: float = setting("asynchronous", "horizon", default=60.0, domain="horizon")
+    low: float = setting("asynchronous", "low", default=0.1, domain="interval")
+    high: float = setting("asynchronous", "high", default=1.0, domain="interval")
+    tol: float = setting("asynchronous", "tol", default=1e-3, domain="tol")
+    certify_max_agents: int = setting("asynchronous", "certify_max_agents", default=8,
+                                      domain="async_certify_agents", flag="")
+    bound_starts: int = setting("asynchronous", "bound_starts", default=4,
+                                domain="bound_starts", flag="")
+    certify: bool = setting(default=True, flag="")
+    seed: int = setting("seed", default=DEFAULT_SEED, domain="seed")
 
     def check(self):
         from sdconsensus.asynchronous import ASYNC_LAWS
@@ -414,33 +399,22 @@ class AsyncSettings(Settings):
         bad = [law for law in laws if law not in ASYNC_LAWS]
         if bad:
             raise domains.DomainError(f"laws: {bad[0]!r} is not one of {', '.join(ASYNC_LAWS)}")
-        domains.check_sampling_law("uniform", self.low, self.high, self.tau_bar)
+        domains.check_sampling_law(self.low, self.high, self.tau_bar)
         domains.check_horizon(self.horizon, self.tau_bar)
 
     @classmethod
-    def from_config(cls, config):
-        a = config["asynchronous"]
-        return cls(kp=a["kp"], kd=a["kd"], tau_bar=a["tau_bar"], laws=tuple(a["laws"]),
-                   runs=a["runs"], horizon=a["horizon"], low=a["low"], high=a["high"],
-                   tol=a["tol"], certify_max_agents=a["certify_max_agents"],
-                   bound_starts=a["bound_starts"], seed=config["seed"])
-
-    @classmethod
     def from_args(cls, args):
-        d = cls()
-        return cls(kp=_flag(args, "kp", d.kp), kd=_flag(args, "kd", d.kd),
-                   tau_bar=_flag(args, "tau_bar", d.tau_bar),
-                   laws=tuple(_flag(args, "laws", d.laws)), runs=_flag(args, "runs", d.runs),
-                   horizon=_flag(args, "horizon", d.horizon), tol=_flag(args, "tol", d.tol),
-                   certify=not _flag(args, "no_certificate", False),
-                   seed=_flag(args, "seed", d.seed))
+        s = super().from_args(args)
+        return s.replace(certify=not getattr(args, "no_certificate", False))
 
 
-def _flag(args, name, default):
-    """A parsed flag's value, or ``default`` where the command has no such flag or it
-    was not given a value."""
-    value = getattr(args, name, None)
-    return default if value is None else value
+def _resolve_law_bounds(s):
+    """A sampling law's ``low`` and ``high`` (s): given, or τ̄/10 and τ̄; then checked."""
+    low = s.tau_bar / 10 if s.low is None else s.low
+    high = s.tau_bar if s.high is None else s.high
+    object.__setattr__(s, "low", domains.check("interval", low, "low"))
+    object.__setattr__(s, "high", domains.check("interval", high, "high"))
+    domains.check_sampling_law(s.low, s.high, s.tau_bar)
 
 
 #: a ``params:`` name -> the settings class it carries (see the module docstring)
@@ -450,64 +424,23 @@ BY_NAME = {"certification": CertificationSettings, "search": SearchSettings,
            "asynchronous": AsyncSettings}
 
 
-def from_config(config) -> dict:
-    """Every settings object of a validated config, by its ``params:`` name."""
-    return {name: cls.from_config(config) for name, cls in BY_NAME.items()}
-
-
-#: config key path -> (settings class, field): where the schema's defaults come from
-SCHEMA_DEFAULTS = {
-    ("certify", "tol"): (CertificationSettings, "tol"),
-    ("certify", "margin"): (CertificationSettings, "margin"),
-    ("certify", "backend"): (CertificationSettings, "backend"),
-    ("certify", "lifted_cells"): (CertificationSettings, "cells"),
-    ("certify", "polar_order"): (CertificationSettings, "order"),
-    ("h_min",): (CertificationSettings, "h_min"),
-    ("seed",): (SimulationSettings, "seed"),
-    ("bounds", "n_grid"): (SearchSettings, "n_grid"),
-    ("bounds", "sequence_length"): (SearchSettings, "sequence_length"),
-    ("bounds", "sequence_grid"): (SearchSettings, "sequence_grid"),
-    ("bounds", "search_length"): (SearchSettings, "search_length"),
-    ("bounds", "search_starts"): (SearchSettings, "search_starts"),
-    ("bounds", "search_seed"): (SearchSettings, "seed"),
-    ("bounds", "soundness_tol"): (BracketSettings, "soundness_tol"),
-    ("simulation", "kp"): (SimulationSettings, "kp"),
-    ("simulation", "kd"): (SimulationSettings, "kd"),
-    ("simulation", "tau_bar"): (SimulationSettings, "tau_bar"),
-    ("simulation", "horizon"): (SimulationSettings, "horizon"),
-    ("simulation", "dense"): (SimulationSettings, "dense"),
-    ("evidence", "runs"): (EvidenceSettings, "runs"),
-    ("evidence", "horizon"): (EvidenceSettings, "horizon"),
-    ("design", "tau_bar"): (DesignSettings, "tau_bar"),
-    ("design", "methods"): (DesignSettings, "methods"),
-    ("design", "kp_range"): (DesignSettings, "kp_range"),
-    ("design", "kd_range"): (DesignSettings, "kd_range"),
-    ("design", "grid"): (DesignSettings, "grid"),
-    ("design", "tol"): (DesignSettings, "tol"),
-    ("design", "compare"): (DesignSettings, "compare"),
-    ("asynchronous", "kp"): (AsyncSettings, "kp"),
-    ("asynchronous", "kd"): (AsyncSettings, "kd"),
-    ("asynchronous", "tau_bar"): (AsyncSettings, "tau_bar"),
-    ("asynchronous", "laws"): (AsyncSettings, "laws"),
-    ("asynchronous", "runs"): (AsyncSettings, "runs"),
-    ("asynchronous", "horizon"): (AsyncSettings, "horizon"),
-    ("asynchronous", "low"): (AsyncSettings, "low"),
-    ("asynchronous", "high"): (AsyncSettings, "high"),
-    ("asynchronous", "tol"): (AsyncSettings, "tol"),
-    ("asynchronous", "certify_max_agents"): (AsyncSettings, "certify_max_agents"),
-    ("asynchronous", "bound_starts"): (AsyncSettings, "bound_starts"),
-}
-
-
 def schema_defaults() -> dict:
-    """Config key path -> default value (lists for tuples), from the dataclasses."""
+    """Config key path -> default value (lists for tuples) of every settings field.
+
+    A key read by two classes (the evidence reads the simulation's gains) has one default:
+    the second class refers to the first one's, and this checks that they agree.  Keys whose
+    default is ``None`` (computed from other keys) and fields without a config key are left
+    out.
+    """
     out = {}
-    for path, (cls, name) in SCHEMA_DEFAULTS.items():
-        default = {f.name: f.default for f in dataclasses.fields(cls)}[name]
-        out[path] = list(default) if isinstance(default, tuple) else default
+    for cls in BY_NAME.values():
+        for f in dataclasses.fields(cls):
+            default = f.default_factory() if f.default is dataclasses.MISSING else f.default
+            if default is None or f.metadata["config"] is None:
+                continue
+            default = list(default) if isinstance(default, tuple) else default
+            key = f.metadata["config"]
+            if out.setdefault(key, default) != default:
+                raise AssertionError(f"config key {'.'.join(key)}: two defaults, "
+                                     f"{out[key]!r} and {default!r}")
     return out
-
-
-__all__ = ["AsyncSettings", "BracketSettings", "CertificationSettings", "DesignSettings",
-           "EvidenceSettings", "SearchSettings", "SimulationSettings", "BY_NAME",
-           "from_config", "schema_defaults"]

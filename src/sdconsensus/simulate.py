@@ -104,8 +104,27 @@ def law_bounds(tau_bar, horizon, low=None, high=None):
     return low, high
 
 
-def _input_maps(A, s):
-    """``e^{As}`` and ``g(s)`` for each offset, shapes (k, 2, 2) and (k, 2)."""
+def input_maps(A, s):
+    """The exact maps of one agent's state over offsets ``s`` with its input held.
+
+    ``y(t + s) = e^{As} y(t) + g(s) u`` for a constant scalar input ``u`` entering the
+    velocity, with ``g(s) = ∫_0^s e^{Ar} e_2 dr``; both come from one exponential of the
+    augmented 3×3 matrix per offset.
+
+    Parameters
+    ----------
+    A : array_like, shape (2, 2)
+        The agent's matrix (position, velocity), in 1/s.
+    s : array_like, shape (k,)
+        Offsets (s), ``≥ 0``.
+
+    Returns
+    -------
+    E : ndarray, shape (k, 2, 2)
+        ``e^{A s_i}``.
+    g : ndarray, shape (k, 2)
+        ``g(s_i)`` (s² and s per unit of input).
+    """
     M = np.zeros((3, 3))
     M[:2, :2] = A
     M[1, 2] = 1.0
@@ -169,7 +188,7 @@ def simulate(adj, kp: float, kd: float, variant: str, x0, v0, intervals,
         x_first, v_first = x.copy(), v.copy()
         for h in intervals:
             u = held_input(x, v)
-            E, g = _input_maps(A, [h])
+            E, g = input_maps(A, [h])
             x, v = (E[0, 0, 0] * x + E[0, 0, 1] * v + g[0, 0] * u,
                     E[0, 1, 0] * x + E[0, 1, 1] * v + g[0, 1] * u)
         t2 = t_samples[[0, -1]]
@@ -185,7 +204,7 @@ def simulate(adj, kp: float, kd: float, variant: str, x0, v0, intervals,
     for k, h in enumerate(intervals):
         x_held[k], v_held[k] = x, v
         u = held_input(x, v)
-        E, g = _input_maps(A, np.concatenate([frac * h, [h]]))
+        E, g = input_maps(A, np.concatenate([frac * h, [h]]))
         # rows: offsets; each agent's [x, v] mapped by the same 2×2 E and g
         xs = E[:, 0, 0, None] * x + E[:, 0, 1, None] * v + g[:, 0, None] * u
         vs = E[:, 1, 0, None] * x + E[:, 1, 1, None] * v + g[:, 1, None] * u

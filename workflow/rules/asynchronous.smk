@@ -13,20 +13,9 @@ rule asynchronous:
         runtime=30,
         mem_mb=2000,
     params:
-        kp=config["asynchronous"]["kp"],
-        kd=config["asynchronous"]["kd"],
-        tau_bar=config["asynchronous"]["tau_bar"],
-        laws=config["asynchronous"]["laws"],
-        runs=config["asynchronous"]["runs"],
-        horizon=config["asynchronous"]["horizon"],
-        low=config["asynchronous"]["low"],
-        high=config["asynchronous"]["high"],
-        seed=config["seed"],
-        tol=config["asynchronous"]["tol"],
-        certify_max_agents=config["asynchronous"]["certify_max_agents"],
-        bound_starts=config["asynchronous"]["bound_starts"],
+        asynchronous=settings("asynchronous"),
     script:
-        "../../scripts/asynchronous.py"
+        "../../scripts/job.py"
 
 
 rule asynchronous_table:
@@ -48,4 +37,4 @@ rule asynchronous_table:
     params:
         style=config["figures"],
     script:
-        "../../scripts/asynchronous_table.py"
+        "../../scripts/job.py"

@@ -11,12 +11,6 @@ rule bounds:
         kp=config["kp"],
         kd=config["kd"],
         tau_bar=config["tau_bar"],
-        n_grid=config["bounds"]["n_grid"],
-        sequence_length=config["bounds"]["sequence_length"],
-        sequence_grid=config["bounds"]["sequence_grid"],
-        search_length=config["bounds"]["search_length"],
-        search_starts=config["bounds"]["search_starts"],
-        search_seed=config["bounds"]["search_seed"],
-        h_min=config["h_min"],
+        search=settings("search"),
     script:
-        "../../scripts/bounds.py"
+        "../../scripts/job.py"

@@ -14,11 +14,6 @@ rule certify:
         kp=config["kp"],
         kd=config["kd"],
         tau_bar=config["tau_bar"],
-        tol=config["certify"]["tol"],
-        margin=config["certify"]["margin"],
-        backend=config["certify"]["backend"],
-        cells=config["certify"]["lifted_cells"],
-        order=config["certify"]["polar_order"],
-        h_min=config["h_min"],
+        certification=settings("certification"),
     script:
-        "../../scripts/certify.py"
+        "../../scripts/job.py"

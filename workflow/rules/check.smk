@@ -13,4 +13,4 @@ rule check:
     params:
         atol=config["check"]["atol"],
     script:
-        "../../scripts/check.py"
+        "../../scripts/job.py"

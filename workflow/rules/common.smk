@@ -25,6 +25,7 @@ from sdconsensus import provenance as provlib
 from sdconsensus.analysis import sweeps as sweeplib
 from sdconsensus.graphs import slug
 from sdconsensus.modes import SELF_SAMPLED_VARIANTS, VARIANTS as ALL_VARIANTS
+from sdconsensus.settings import BY_NAME as SETTINGS
 
 try:
     config = validate_config(
@@ -117,23 +118,15 @@ def curve_title_tau():
     )
 
 
-def worst_sequence_search():
-    """How the Monte Carlo's worst-sequence law finds its sequence: as the bounds do."""
-    b = config["bounds"]
-    return dict(
-        n_grid=b["n_grid"],
-        sequence_length=b["sequence_length"],
-        sequence_grid=b["sequence_grid"],
-        search_length=b["search_length"],
-        search_starts=b["search_starts"],
-        seed=b["search_seed"],
-        h_min=config["h_min"],
-    )
+def settings(name, **overrides):
+    """The settings object ``name`` (sdconsensus.settings.BY_NAME) of the validated config,
+    as the plain mapping a rule's ``params:`` compare; the job gets the object back."""
+    return SETTINGS[name].from_config(config, **overrides).as_params()
 
 
 def paper_example():
     """The paper's example configuration (graph, gains, tau_bar), as the tables name it."""
-    from sdconsensus.output.tables import paper_facts
+    from sdconsensus.paper_facts import paper_facts
 
     ex = paper_facts()["example"]
     return dict(graph="paper", kp=float(ex["kp"]), kd=float(ex["kd"]), tau_bar=float(ex["tau_bar"]))
@@ -340,8 +333,3 @@ def design_targets():
     if not DESIGN_GRAPHS or not DESIGN["variants"]:
         return []
     return ["results/tables/design.csv"]
-
-
-def design_bound_search():
-    """The bound search at the designed and the compared gains: as the bounds do."""
-    return {k: v for k, v in worst_sequence_search().items() if k != "h_min"}

@@ -13,13 +13,9 @@ rule curve_lambda:
         kd=config["curves"]["kd"],
         tau_bar=config["curves"]["tau_bar"],
         points=config["curves"]["lambda_points"],
-        tol=config["curves"]["tol"],
-        margin=config["certify"]["margin"],
-        cells=config["certify"]["lifted_cells"],
-        order=config["certify"]["polar_order"],
-        h_min=config["h_min"],
+        certification=settings("certification", tol=config["curves"]["tol"]),
     script:
-        "../../scripts/curve_lambda.py"
+        "../../scripts/job.py"
 
 
 rule curve_tau:
@@ -38,14 +34,10 @@ rule curve_tau:
         kp=config["curves"]["kp"],
         kd=config["curves"]["kd"],
         tau_bars=config["curves"]["tau_bars"],
-        tol=config["curves"]["tol"],
-        margin=config["certify"]["margin"],
-        cells=config["certify"]["lifted_cells"],
-        order=config["certify"]["polar_order"],
-        h_min=config["h_min"],
+        certification=settings("certification", tol=config["curves"]["tol"]),
         n_grid=config["bounds"]["n_grid"],
     script:
-        "../../scripts/curve_tau.py"
+        "../../scripts/job.py"
 
 
 rule curve_bounds:
@@ -64,15 +56,13 @@ rule curve_bounds:
         tau_bar=config["curves"]["tau_bar"],
         tau_bars=config["curves"]["tau_bars"],
         points=config["curves"]["lambda_points"],
-        n_grid=config["bounds"]["n_grid"],
-        sequence_length=config["bounds"]["sequence_length"],
-        sequence_grid=config["bounds"]["sequence_grid"],
-        search_length=config["curves"]["search_length"],
-        search_starts=config["curves"]["search_starts"],
-        search_seed=config["bounds"]["search_seed"],
-        h_min=config["h_min"],
+        search=settings(
+            "search",
+            search_length=config["curves"]["search_length"],
+            search_starts=config["curves"]["search_starts"],
+        ),
     script:
-        "../../scripts/curve_bounds.py"
+        "../../scripts/job.py"
 
 
 rule curve_figures:
@@ -98,4 +88,4 @@ rule curve_figures:
         title_tau=curve_title_tau(),
         style=config["figures"],
     script:
-        "../../scripts/curve_figures.py"
+        "../../scripts/job.py"

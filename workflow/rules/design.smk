@@ -11,20 +11,11 @@ rule design:
         runtime=60,
         mem_mb=2000,
     params:
-        tau_bar=config["design"]["tau_bar"],
-        methods=config["design"]["methods"],
-        kp_range=config["design"]["kp_range"],
-        kd_range=config["design"]["kd_range"],
-        grid=config["design"]["grid"],
-        tol=config["design"]["tol"],
-        compare=config["design"]["compare"],
-        margin=config["certify"]["margin"],
-        cells=config["certify"]["lifted_cells"],
-        order=config["certify"]["polar_order"],
-        h_min=config["h_min"],
-        bound_search=design_bound_search(),
+        design=settings("design"),
+        certification=settings("certification", tol=config["design"]["tol"]),
+        search=settings("search"),
     script:
-        "../../scripts/design.py"
+        "../../scripts/job.py"
 
 
 rule design_table:
@@ -40,4 +31,4 @@ rule design_table:
     params:
         style=config["figures"],
     script:
-        "../../scripts/design_table.py"
+        "../../scripts/job.py"

@@ -12,17 +12,10 @@ rule decay:
         runtime=30,
         mem_mb=2000,
     params:
-        kp=config["simulation"]["kp"],
-        kd=config["simulation"]["kd"],
-        tau_bar=config["simulation"]["tau_bar"],
-        low=config["simulation"]["sampling"]["low"],
-        high=config["simulation"]["sampling"]["high"],
-        runs=config["evidence"]["runs"],
-        horizon=config["evidence"]["horizon"],
-        seed=config["seed"],
-        bounds=worst_sequence_search(),
+        evidence=settings("evidence"),
+        search=settings("search"),
     script:
-        "../../scripts/decay.py"
+        "../../scripts/job.py"
 
 
 rule decay_table:
@@ -43,7 +36,7 @@ rule decay_table:
     params:
         style=config["figures"],
     script:
-        "../../scripts/decay_table.py"
+        "../../scripts/job.py"
 
 
 rule consensus_value:
@@ -63,7 +56,7 @@ rule consensus_value:
         variants=VARIANTS,
         style=config["figures"],
     script:
-        "../../scripts/consensus_value.py"
+        "../../scripts/job.py"
 
 
 rule claims:
@@ -78,4 +71,4 @@ rule claims:
     conda:
         "../envs/sdconsensus.yaml"
     script:
-        "../../scripts/claims.py"
+        "../../scripts/job.py"

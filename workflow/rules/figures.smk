@@ -14,7 +14,7 @@ rule state_figures:
         spec=graph_spec,
         style=config["figures"],
     script:
-        "../../scripts/state_figures.py"
+        "../../scripts/job.py"
 
 
 rule variant_states_figure:
@@ -32,4 +32,4 @@ rule variant_states_figure:
         spec=graph_spec,
         style=config["figures"],
     script:
-        "../../scripts/variant_states_figure.py"
+        "../../scripts/job.py"

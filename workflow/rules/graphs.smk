@@ -10,7 +10,7 @@ rule graph:
     params:
         spec=graph_spec,
     script:
-        "../../scripts/graph.py"
+        "../../scripts/job.py"
 
 
 rule graph_figure:
@@ -30,4 +30,4 @@ rule graph_figure:
     params:
         style=config["figures"],
     script:
-        "../../scripts/graph_figure.py"
+        "../../scripts/job.py"

@@ -27,4 +27,4 @@ rule paper:
     params:
         settings=report_settings(),
     script:
-        "../../scripts/paper.py"
+        "../../scripts/job.py"

@@ -17,4 +17,4 @@ rule provenance:
         dirty=GIT_STATE["dirty"],
         repository=GIT_STATE["repository"],
     script:
-        "../../scripts/provenance.py"
+        "../../scripts/job.py"

@@ -11,7 +11,6 @@ rule simulate:
         runtime=10,
         mem_mb=2000,
     params:
-        sim=config["simulation"],
-        seed=config["seed"],
+        simulation=settings("simulation"),
     script:
-        "../../scripts/simulate.py"
+        "../../scripts/job.py"

@@ -10,14 +10,13 @@ rule sweep_chunk:
         mem_mb=2000,
     params:
         values=lambda wildcards: SWEEP_CHUNKS[wildcards.sweep][wildcards.chunk],
-        tol=lambda wildcards: SWEEPS[wildcards.sweep]["tol"],
-        margin=config["certify"]["margin"],
-        cells=config["certify"]["lifted_cells"],
+        certification=lambda wildcards: settings(
+            "certification", tol=SWEEPS[wildcards.sweep]["tol"]
+        ),
         n_grid=config["bounds"]["n_grid"],
-        soundness_tol=config["bounds"]["soundness_tol"],
-        h_min=config["h_min"],
+        bracket=settings("bracket"),
     script:
-        "../../scripts/sweep_chunk.py"
+        "../../scripts/job.py"
 
 
 rule sweep_aggregate:
@@ -30,7 +29,7 @@ rule sweep_aggregate:
     conda:
         "../envs/sdconsensus.yaml"
     script:
-        "../../scripts/sweep_aggregate.py"
+        "../../scripts/job.py"
 
 
 rule sweep_figure:
@@ -45,4 +44,4 @@ rule sweep_figure:
     params:
         style=config["figures"],
     script:
-        "../../scripts/sweep_figure.py"
+        "../../scripts/job.py"

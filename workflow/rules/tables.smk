@@ -11,9 +11,9 @@ rule tables:
     conda:
         "../envs/sdconsensus.yaml"
     params:
-        soundness_tol=config["bounds"]["soundness_tol"],
+        bracket=settings("bracket"),
     script:
-        "../../scripts/tables.py"
+        "../../scripts/job.py"
 
 
 rule protocols:
@@ -30,4 +30,4 @@ rule protocols:
         style=config["figures"],
         example=paper_example(),
     script:
-        "../../scripts/protocols.py"
+        "../../scripts/job.py"

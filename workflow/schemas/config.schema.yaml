@@ -33,7 +33,6 @@ properties:
     description: Root seed of every random draw (initial conditions, sampling sequences).
     type: integer
     x-domain: seed
-    default: 20140601
   graphs:
     description: >
       Graphs to certify: paper, ring:N, path:N, star:N, complete:N, grid:RxC, file:PATH
@@ -87,7 +86,6 @@ properties:
       interval in (0, tau_bar]).
     type: number
     x-domain: h_min
-    default: 0.0
   certify:
     type: object
     additionalProperties: false
@@ -97,28 +95,23 @@ properties:
         description: Bisection tolerance on alpha (1/s).
         type: number
         x-domain: tol
-        default: 1.0e-4
       margin:
         description: Minimum LMI margin t that counts as strictly feasible.
         type: number
         x-domain: margin
-        default: 1.0e-7
       backend:
         description: clarabel (native, fast) or cvxpy (DPP model through cvxpy).
         enum: [clarabel, cvxpy]
-        default: clarabel
       lifted_cells:
         description: >
           Uniform grid points h = tau_bar k/lifted_cells at which the lifted certificate's
           search for P imposes its condition (the verification of P covers every h).
         type: integer
         x-domain: cells
-        default: 32
       polar_order:
         description: Order K of the polar certificate's trigonometric polynomial (1 = quadratic).
         type: integer
         x-domain: order
-        default: 8
   bounds:
     type: object
     additionalProperties: false
@@ -128,43 +121,32 @@ properties:
         description: Grid points h in (0, tau_bar] for the constant-sampling bound.
         type: integer
         x-domain: n_grid
-        default: 400
       soundness_tol:
         description: A certificate above its mode's best upper bound by more than this is inconsistent (1/s).
         type: number
         x-domain: soundness_tol
-        default: 1.0e-6
       sequence_length:
         description: Longest periodic sampling sequence searched for a sharper bound (1 = constant only).
         type: integer
-        minimum: 1
-        maximum: 4
-        default: 3
+        x-domain: sequence_length
       sequence_grid:
         description: Grid points per interval in the periodic-sequence search.
         type: integer
-        minimum: 4
-        maximum: 60
-        default: 24
+        x-domain: sequence_grid
       search_length:
         description: >
           Longest sequence of long intervals and bursts of short ones in the local
           search for slower sampling (0 turns the search off).
         type: integer
-        minimum: 0
-        maximum: 16
-        default: 8
+        x-domain: search_length
       search_starts:
         description: Seeded starts of that search per sequence length.
         type: integer
-        minimum: 1
-        maximum: 200
-        default: 12
+        x-domain: search_starts
       search_seed:
         description: Seed of the search's random starts (independent of the simulations' seed).
         type: integer
         x-domain: seed
-        default: 1
   sweeps:
     description: >
       Named parameter sweeps. Each lists any of graphs, kp, kd, tau_bar, variants and
@@ -243,14 +225,12 @@ properties:
       search_length:
         description: Longest burst sequence searched for the curves' bounds (0 off).
         type: integer
-        minimum: 0
-        maximum: 16
+        x-domain: search_length
         default: 6
       search_starts:
         description: Seeded starts of that search per sequence length, for the curves.
         type: integer
-        minimum: 1
-        maximum: 200
+        x-domain: search_starts
         default: 3
       tol:
         description: Bisection tolerance on alpha for the curves (1/s), coarser than certify.tol.
@@ -268,20 +248,17 @@ properties:
         uniqueItems: true
         items: {type: string, minLength: 1}
         default: [paper]
-      kp: {description: "Proportional gain k_p of the simulations.", type: number, x-domain: gain, default: 1.0}
-      kd: {description: "Derivative gain k_d of the simulations.", type: number, x-domain: gain, default: 2.0}
-      tau_bar: {description: "Maximal sampling interval (s) of the simulations.", type: number, x-domain: tau_bar, default: 1.0}
+      kp: {description: "Proportional gain k_p of the simulations.", type: number, x-domain: gain}
+      kd: {description: "Derivative gain k_d of the simulations.", type: number, x-domain: gain}
+      tau_bar: {description: "Maximal sampling interval (s) of the simulations.", type: number, x-domain: tau_bar}
       horizon:
         description: Simulated time (s).
         type: number
         x-domain: horizon
-        default: 20.0
       dense:
         description: Output points per sampling interval for the plots.
         type: integer
-        minimum: 1
-        maximum: 1000
-        default: 20
+        x-domain: dense
       sampling:
         type: object
         additionalProperties: false
@@ -290,7 +267,6 @@ properties:
           law:
             description: uniform on [low, high], or periodic at high.
             enum: [uniform, periodic]
-            default: uniform
           low:
             description: Smallest interval (s), low <= high. Default tau_bar/10.
             type: number
@@ -311,7 +287,6 @@ properties:
             x-domain: state
             minItems: 2
             maxItems: 2
-            default: [-5.0, 5.0]
           v:
             description: Initial velocities drawn uniformly from [v[0], v[1]] (m/s).
             type: array
@@ -319,7 +294,6 @@ properties:
             x-domain: state
             minItems: 2
             maxItems: 2
-            default: [-1.0, 1.0]
   evidence:
     description: Monte Carlo decay runs per simulated graph and variant.
     type: object
@@ -329,14 +303,11 @@ properties:
       runs:
         description: Seeded runs per sampling law (uniform, periodic tau_bar, worst sequence).
         type: integer
-        minimum: 1
-        maximum: 1000
-        default: 4
+        x-domain: runs
       horizon:
         description: Simulated time of each run (s).
         type: number
         x-domain: horizon
-        default: 60.0
   asynchronous:
     description: >-
       Asynchronous exchange: every agent broadcasts at its own instants, intervals in
@@ -366,17 +337,14 @@ properties:
         description: Proportional gain.
         type: number
         x-domain: gain
-        default: 1.0
       kd:
         description: Derivative gain.
         type: number
         x-domain: gain
-        default: 2.0
       tau_bar:
         description: Largest broadcast interval of every agent (s).
         type: number
         x-domain: tau_bar
-        default: 1.0
       laws:
         description: >-
           Per-agent laws: uniform (i.i.d. on [low, high]), periodic (all at high, in phase:
@@ -387,47 +355,36 @@ properties:
         minItems: 1
         uniqueItems: true
         items: {enum: [uniform, periodic, staggered, phases, mixed, fast]}
-        default: [uniform, periodic, staggered, phases, mixed, fast]
       runs:
         description: Seeded runs per law.
         type: integer
-        minimum: 1
-        maximum: 1000
-        default: 4
+        x-domain: runs
       horizon:
         description: Simulated time of each run (s).
         type: number
         x-domain: horizon
-        default: 60.0
       low:
         description: Shortest interval of the uniform, mixed and fast laws (s), at most high.
         type: number
         x-domain: interval
-        default: 0.1
       high:
         description: Longest interval of the laws (s), at most tau_bar.
         type: number
         x-domain: interval
-        default: 1.0
       tol:
         description: Bisection tolerance of the asynchronous certificate (1/s).
         type: number
         x-domain: tol
-        default: 1.0e-3
       certify_max_agents:
         description: >-
           The certificate is attempted for graphs of at most this many agents (its LMI
           grows with the agents; 0 turns it off).
         type: integer
-        minimum: 0
-        maximum: 10
-        default: 8
+        x-domain: async_certify_agents
       bound_starts:
         description: Random starts of the search for a slow periodic asynchronous schedule.
         type: integer
-        minimum: 0
-        maximum: 100
-        default: 4
+        x-domain: bound_starts
   design:
     description: >-
       Gain design: for each listed graph and variant, the (kp, kd) that maximise the best
@@ -456,14 +413,12 @@ properties:
         description: Maximal sampling interval (s).
         type: number
         x-domain: tau_bar
-        default: 1.0
       methods:
         description: Valid methods; each mode takes the best of them.
         type: array
         minItems: 1
         uniqueItems: true
         items: {enum: [derived, lifted, polar]}
-        default: [derived, lifted]
       kp_range:
         description: Search box of kp, [low, high] (log-spaced grid).
         type: array
@@ -471,7 +426,6 @@ properties:
         maxItems: 2
         items: {type: number}
         x-domain: gain
-        default: [0.1, 10.0]
       kd_range:
         description: Search box of kd, [low, high].
         type: array
@@ -479,14 +433,12 @@ properties:
         maxItems: 2
         items: {type: number}
         x-domain: gain
-        default: [0.1, 10.0]
       grid:
         description: Coarse grid points in kp and kd.
         type: array
         minItems: 2
         maxItems: 2
         items: {type: integer, minimum: 2, maximum: 50}
-        default: [9, 9]
       tol:
         description: Bisection tolerance of every certified rate (1/s).
         type: number
@@ -499,7 +451,6 @@ properties:
         maxItems: 2
         items: {type: number}
         x-domain: gain
-        default: [1.0, 2.0]
   figures:
     type: object
     additionalProperties: false

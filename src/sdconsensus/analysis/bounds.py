@@ -27,12 +27,10 @@ import numpy as np
 from scipy.linalg import expm
 
 from sdconsensus.modes import interval_map, sampled_generator
+from sdconsensus.settings import SearchSettings
 
-DEFAULT_GRID = 400
-#: the default search for slow sequences (the pipeline's ``bounds:`` defaults, which the
-#: command line uses too, so that both judge certificates against the same bound)
-DEFAULT_SEARCH = dict(n_grid=DEFAULT_GRID, sequence_length=3, sequence_grid=24,
-                      search_length=8, search_starts=12, seed=1)
+#: constant sampling intervals tried by default (the search settings' default)
+DEFAULT_GRID = SearchSettings().n_grid
 
 
 @dataclasses.dataclass(frozen=True)
@@ -443,10 +441,21 @@ def parse_runs(text):
     return tuple(out)
 
 
-def mode_upper_bound(A, Bd, tau_bar, n_grid=DEFAULT_GRID, sequence_length=1,
-                     sequence_grid=24, search_length=0, search_starts=12, h_min=0.0,
-                     seed=0) -> dict:
+def mode_upper_bound(A, Bd, tau_bar, search: SearchSettings | None = None) -> dict:
     """The best upper bound of one mode over the three families of sequences.
+
+    Parameters
+    ----------
+    A, Bd : array_like, shape (m, m)
+        The mode ``ẏ = A y + B_d y(t_k)``.
+    tau_bar : float
+        Largest sampling interval (s).
+    search : SearchSettings, optional
+        Which sequences are tried (default: ``SearchSettings()``, the pipeline's
+        defaults, so that the library, the CLI and the pipeline judge certificates
+        against the same bound): constant sampling on ``n_grid`` intervals, periodic
+        sequences of up to ``sequence_length`` intervals, and with ``search_length > 1``
+        sequences of long intervals and bursts (:func:`burst_bound`).
 
     Each candidate is written as the tables store it (:func:`format_sequence`) and its
     rate recomputed from that text, so the reported bound is the exact rate of the
@@ -467,17 +476,17 @@ def mode_upper_bound(A, Bd, tau_bar, n_grid=DEFAULT_GRID, sequence_length=1,
     """
     from sdconsensus import domains
 
+    s = SearchSettings() if search is None else search
     domains.check_growth(A, tau_bar)
-    domains.check("n_grid", n_grid, "n_grid")
-    b = constant_sampling_bound(A, Bd, tau_bar, n_grid=n_grid, h_min=h_min)
-    h0 = b.h if b.h > 0 else max(h_min, tau_bar / 1000.0)
+    b = constant_sampling_bound(A, Bd, tau_bar, n_grid=s.n_grid, h_min=s.h_min)
+    h0 = b.h if b.h > 0 else max(s.h_min, tau_bar / 1000.0)
     candidates = [((h0, 1),)]
-    if sequence_length > 1:
-        candidates.append(sequence_bound(A, Bd, tau_bar, max_len=sequence_length,
-                                         n_grid=sequence_grid, h_min=h_min).runs)
-    if search_length > 1:
-        candidates.append(burst_bound(A, Bd, tau_bar, h_min=h_min, max_len=search_length,
-                                      starts=search_starts, seed=seed).runs)
+    if s.sequence_length > 1:
+        candidates.append(sequence_bound(A, Bd, tau_bar, max_len=s.sequence_length,
+                                         n_grid=s.sequence_grid, h_min=s.h_min).runs)
+    if s.search_length > 1:
+        candidates.append(burst_bound(A, Bd, tau_bar, h_min=s.h_min, max_len=s.search_length,
+                                      starts=s.search_starts, seed=s.seed).runs)
     best = None
     for runs in candidates:
         text = format_sequence(runs)

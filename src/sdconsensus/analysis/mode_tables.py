@@ -14,13 +14,13 @@ import numpy as np
 
 from sdconsensus import families
 from sdconsensus.analysis import bounds as _bounds
-from sdconsensus.engine import DEFAULT_MARGIN
 from sdconsensus.modes import distinct_modes, mode_parameter, system_matrices
+from sdconsensus.settings import BracketSettings, CertificationSettings, SearchSettings
 
 log = logging.getLogger(__name__)
 
 #: a certificate may exceed the exact bound by at most this much and still count as sound
-DEFAULT_SOUNDNESS_TOL = 1e-6
+DEFAULT_SOUNDNESS_TOL = BracketSettings.soundness_tol
 
 
 def network_max_alpha(family, lambdas, upper_bounds, tol=1e-4, on_mode=None, factors=None):
@@ -54,13 +54,14 @@ def network_max_alpha(family, lambdas, upper_bounds, tol=1e-4, on_mode=None, fac
 
 
 def certify_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant, method,
-                        tol=1e-4, margin=DEFAULT_MARGIN, backend="clarabel", cells=None,
-                        order=None, h_min=0.0, progress=None):
+                        certification: CertificationSettings | None = None, progress=None):
     """Maximal certified α for every distinct mode and every (k_p, k_d, τ̄).
 
-    One problem is compiled per (k_p, k_d, τ̄) and method and re-solved for each
-    mode and search step; mode λ is certified at the factor
-    ``modes.mode_parameter(variant, λ)`` of ``B`` (the rows keep λ itself).
+    ``certification`` holds the tolerance, margin, backend, the lifted and polar
+    families' options and ``h_min`` (default ``CertificationSettings()``).  One problem
+    is compiled per (k_p, k_d, τ̄) and method and re-solved for each mode and search
+    step; mode λ is certified at the factor ``modes.mode_parameter(variant, λ)`` of ``B``
+    (the rows keep λ itself).
 
     Returns
     -------
@@ -70,18 +71,18 @@ def certify_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant, method,
         even α = 0 is certified.  ``progress`` (optional) is called with one line per
         mode.
     """
+    c = CertificationSettings() if certification is None else certification
     lams, mult = distinct_modes(eigenvalues)
     rows = []
     combos = list(itertools.product(kps, kds, tau_bars))
     for n, (kp, kd, tau) in enumerate(combos, 1):
         start = time.perf_counter()
         A, B = system_matrices(kp, kd, variant)
-        family = families.make(method, A, B, tau, margin=margin, backend=backend, cells=cells,
-                               order=order, h_min=h_min)
+        family = families.make(method, A, B, tau, c)
         for i, (lam, mu) in enumerate(zip(lams, mult, strict=True)):
-            res = family.max_alpha(mode_parameter(variant, lam), tol=tol)
+            res = family.max_alpha(mode_parameter(variant, lam), tol=c.tol)
             rows.append(dict(graph=graph, kp=float(kp), kd=float(kd), tau_bar=float(tau),
-                             h_min=float(h_min), variant=variant, method=method, mode=i,
+                             h_min=float(c.h_min), variant=variant, method=method, mode=i,
                              **{"lambda": lam}, multiplicity=int(mu), alpha=res.alpha,
                              n_solves=res.n_solves, solver_failures=res.solver_failures))
             if progress:
@@ -94,16 +95,14 @@ def certify_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant, method,
 
 
 def bound_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant,
-                      n_grid=_bounds.DEFAULT_GRID, sequence_length=1, sequence_grid=24,
-                      search_length=0, search_starts=12, h_min=0.0, seed=0, progress=None):
+                      search: SearchSettings | None = None, progress=None):
     """Exact upper bounds for every distinct mode and (k_p, k_d, τ̄).
 
-    ``constant_bound`` is the constant-sampling bound (attained at ``h``); periodic
-    sequences of up to ``sequence_length`` intervals and, with ``search_length > 1``,
-    sequences of long intervals and bursts (:func:`bounds.burst_bound`) are searched
-    too; ``upper_bound`` is the smallest rate found, attained by ``worst_sequence``
-    (:func:`bounds.format_sequence`).  ``progress`` (optional) is called with one
-    line per mode.
+    ``constant_bound`` is the constant-sampling bound (attained at ``h``); the
+    sequences of ``search`` (:func:`bounds.mode_upper_bound`; default
+    ``SearchSettings()``) are searched too; ``upper_bound`` is the smallest rate found,
+    attained by ``worst_sequence`` (:func:`bounds.format_sequence`).  ``progress``
+    (optional) is called with one line per mode.
 
     Returns
     -------
@@ -111,21 +110,53 @@ def bound_modes_table(graph, eigenvalues, kps, kds, tau_bars, variant,
         Keys ``graph, kp, kd, tau_bar, h_min, variant, mode, lambda, upper_bound, h,
         constant_bound, worst_sequence``.
     """
+    search = SearchSettings() if search is None else search
     lams, _ = distinct_modes(eigenvalues)
     rows = []
     for kp, kd, tau in itertools.product(kps, kds, tau_bars):
         A, B = system_matrices(kp, kd, variant)
         for i, lam in enumerate(lams):
-            b = _bounds.mode_upper_bound(A, mode_parameter(variant, lam) * B, tau, n_grid,
-                                         sequence_length, sequence_grid, search_length,
-                                         search_starts, h_min=h_min, seed=seed)
+            b = _bounds.mode_upper_bound(A, mode_parameter(variant, lam) * B, tau, search)
             rows.append(dict(graph=graph, kp=float(kp), kd=float(kd), tau_bar=float(tau),
-                             h_min=float(h_min), variant=variant, mode=i, **{"lambda": lam},
+                             h_min=float(search.h_min), variant=variant, mode=i, **{"lambda": lam},
                              **b))
             if progress:
                 progress(f"mode {i + 1}/{lams.size} lambda = {lam:+.4f}, kp = {kp:g}, "
                          f"kd = {kd:g}, tau_bar = {tau:g}: bound = {b['upper_bound']:.6g}")
     return rows
+
+
+def network_bound_rows(bound_rows):
+    """The network bound of each configuration: the smallest bound over its modes.
+
+    Parameters
+    ----------
+    bound_rows : list of dict
+        Rows of :func:`bound_modes_table` (several variants' tables may be concatenated),
+        the modes of one (k_p, k_d, τ̄, variant) consecutive, as that function returns them.
+
+    Returns
+    -------
+    list of dict
+        One per configuration, in the order of ``bound_rows``.  Keys ``graph, kp, kd,
+        tau_bar, h_min, variant``; ``upper_bound`` (1/s), the smallest bound of its modes;
+        ``bound_lambda``, the mode attaining it (the first, on a tie), and
+        ``worst_sequence``, its sequence (s); ``modes``, per mode ``lambda, upper_bound,
+        h, worst_sequence``.
+    """
+    out = []
+    for (kp, kd, tau, variant), grp in itertools.groupby(
+            bound_rows, key=lambda r: (r["kp"], r["kd"], r["tau_bar"], r["variant"])):
+        grp = list(grp)
+        best = min(grp, key=lambda r: r["upper_bound"])
+        out.append(dict(graph=grp[0]["graph"], kp=kp, kd=kd, tau_bar=tau,
+                        h_min=grp[0]["h_min"], variant=variant,
+                        upper_bound=best["upper_bound"], bound_lambda=best["lambda"],
+                        worst_sequence=best["worst_sequence"],
+                        modes=[{"lambda": r["lambda"], "upper_bound": r["upper_bound"],
+                                "h": r["h"], "worst_sequence": r["worst_sequence"]}
+                               for r in grp]))
+    return out
 
 
 def is_consistent(alpha, upper_bound, soundness_tol=DEFAULT_SOUNDNESS_TOL):
@@ -281,27 +312,31 @@ def merge_bounds(cert_rows, bound_rows):
 
 
 # -- any sampled-data system ẏ = A y + B_d y(t_k) ---------------------------------
-def system_max_alpha(A, Bd, tau_bar, method="derived", tol=1e-4, margin=DEFAULT_MARGIN,
-                     cells=None, h_min=0.0):
-    """Maximal certified decay rate (1/s) of a sampled-data system for intervals in (0, τ̄].
+def system_max_alpha(A, Bd, tau_bar, method="derived",
+                     certification: CertificationSettings | None = None):
+    """Maximal certified decay rate (1/s) of a sampled-data system for intervals in
+    ``[h_min, τ̄]`` (``certification``: default ``CertificationSettings()``).
 
     Returns
     -------
     ModeCertificate
         ``alpha`` is ``None`` if not even α = 0 is certified.
     """
-    fam = families.make(method, A, Bd, tau_bar, margin=margin, cells=cells, h_min=h_min)
-    return fam.max_alpha(1.0, tol=tol)
+    c = CertificationSettings() if certification is None else certification
+    return families.make(method, A, Bd, tau_bar, c).max_alpha(1.0, tol=c.tol)
 
 
-def _feasible(A, Bd, tau_bar, method, alpha, margin, cells):
-    fam = families.make(method, A, Bd, tau_bar, margin=margin, cells=cells)
+def _feasible(A, Bd, tau_bar, method, alpha, certification):
+    fam = families.make(method, A, Bd, tau_bar, certification)
     return fam.feasible(1.0, alpha) is not None
 
 
 def system_max_tau_bar(A, Bd, method="derived", alpha=0.0, rtol=1e-4,
-                       margin=DEFAULT_MARGIN, cells=None):
+                       certification: CertificationSettings | None = None):
     """Largest maximal sampling interval τ̄ (s) for which rate ``alpha`` is certified.
+
+    ``certification`` supplies the margin and the families' options; its tolerance and
+    ``h_min`` are not used (this search certifies every interval in ``(0, τ̄]``).
 
     The search starts from the exact bound ``τ̄*`` of :func:`bounds.max_tau_bar_bound`:
     a certified point is found at ``τ̄*/2^k``, the bound itself is tested too (and
@@ -314,6 +349,7 @@ def system_max_tau_bar(A, Bd, method="derived", alpha=0.0, rtol=1e-4,
     float or None
         ``None`` if not even a short interval is certified.
     """
+    c = (CertificationSettings() if certification is None else certification).replace(h_min=0.0)
     A = np.asarray(A, float)
     Bd = np.asarray(Bd, float)
     scale = 1.0 / max(np.linalg.norm(A + Bd, 2), 1e-12)
@@ -321,18 +357,18 @@ def system_max_tau_bar(A, Bd, method="derived", alpha=0.0, rtol=1e-4,
     if not np.isfinite(ref) or ref <= 0:
         ref = 10.0 * scale
     lo = 0.5 * ref
-    while not _feasible(A, Bd, lo, method, alpha, margin, cells):
+    while not _feasible(A, Bd, lo, method, alpha, c):
         lo *= 0.25
         if lo < 1e-4 * scale:
             return None
     hi = max(ref * (1 + 1e-3), 2 * lo)
-    while _feasible(A, Bd, hi, method, alpha, margin, cells):
+    while _feasible(A, Bd, hi, method, alpha, c):
         lo, hi = hi, 2 * hi
         if lo > 1e3 * scale:
             return lo
     while hi - lo > rtol * lo:
         mid = 0.5 * (lo + hi)
-        if _feasible(A, Bd, mid, method, alpha, margin, cells):
+        if _feasible(A, Bd, mid, method, alpha, c):
             lo = mid
         else:
             hi = mid

@@ -14,6 +14,7 @@ from sdconsensus import families
 from sdconsensus.analysis import bounds
 from sdconsensus.analysis import mode_tables as certify
 from sdconsensus.modes import distinct_modes, mode_parameter, system_matrices
+from sdconsensus.settings import CertificationSettings, SearchSettings
 
 log = logging.getLogger(__name__)
 
@@ -23,23 +24,24 @@ def lambda_grid(points, lo=-1.0, hi=0.95):
     return np.round(np.linspace(lo, hi, int(points)), 12)
 
 
-def lambda_curve(kp, kd, tau_bar, variant, method, lambdas, tol=1e-3, margin=None,
-                 cells=None, order=None, h_min=0.0, progress=None):
+def lambda_curve(kp, kd, tau_bar, variant, method, lambdas,
+                 certification: CertificationSettings | None = None, progress=None):
     """Certified α of a single mode for each λ (one compiled family for all of them).
 
     ``lambdas`` are eigenvalues of ``W``; each is certified at its factor
-    ``modes.mode_parameter(variant, λ)``.
+    ``modes.mode_parameter(variant, λ)``, with ``certification`` (default
+    ``CertificationSettings()``).
 
     Returns
     -------
     list of dict with ``variant, method, lambda, alpha, solver_failures``
     """
+    c = CertificationSettings() if certification is None else certification
     A, B = system_matrices(kp, kd, variant)
-    kw = {} if margin is None else {"margin": margin}
-    fam = families.make(method, A, B, tau_bar, cells=cells, order=order, h_min=h_min, **kw)
+    fam = families.make(method, A, B, tau_bar, c)
     rows = []
     for i, lam in enumerate(lambdas, 1):
-        res = fam.max_alpha(float(mode_parameter(variant, float(lam))), tol=tol)
+        res = fam.max_alpha(float(mode_parameter(variant, float(lam))), tol=c.tol)
         rows.append({"variant": variant, "method": method, "lambda": float(lam),
                      "alpha": res.alpha, "solver_failures": res.solver_failures})
         if progress:
@@ -47,24 +49,29 @@ def lambda_curve(kp, kd, tau_bar, variant, method, lambdas, tol=1e-3, margin=Non
     return rows
 
 
-def tau_curve(eigenvalues, kp, kd, tau_bars, variant, method, tol=1e-3, margin=None,
-              cells=None, order=None, h_min=0.0, n_grid=bounds.DEFAULT_GRID, progress=None):
+def tau_curve(eigenvalues, kp, kd, tau_bars, variant, method,
+              certification: CertificationSettings | None = None, n_grid=bounds.DEFAULT_GRID,
+              progress=None):
     """Network α (minimum over the graph's modes) for each τ̄, with its binding mode.
+
+    The modes are certified in order of their constant-sampling bounds on ``n_grid``
+    intervals (:func:`mode_tables.network_max_alpha`), with ``certification`` (default
+    ``CertificationSettings()``).
 
     Returns
     -------
     list of dict with ``variant, method, tau_bar, alpha, binding_lambda``
     """
+    s = CertificationSettings() if certification is None else certification
     lams, _ = distinct_modes(eigenvalues)
     A, B = system_matrices(kp, kd, variant)
-    kw = {} if margin is None else {"margin": margin}
     out = []
     for tau in sorted(tau_bars):
         cs = mode_parameter(variant, lams)
-        ub = [bounds.constant_sampling_bound(A, c * B, tau, n_grid, h_min=h_min).upper_bound
+        ub = [bounds.constant_sampling_bound(A, c * B, tau, n_grid, h_min=s.h_min).upper_bound
               for c in cs]
-        fam = families.make(method, A, B, tau, cells=cells, order=order, h_min=h_min, **kw)
-        alpha, binding = certify.network_max_alpha(fam, lams, ub, tol, factors=cs)
+        fam = families.make(method, A, B, tau, s)
+        alpha, binding = certify.network_max_alpha(fam, lams, ub, s.tol, factors=cs)
         out.append({"variant": variant, "method": method, "tau_bar": float(tau),
                     "alpha": alpha, "binding_lambda": binding})
         if progress:
@@ -72,9 +79,9 @@ def tau_curve(eigenvalues, kp, kd, tau_bars, variant, method, tol=1e-3, margin=N
     return out
 
 
-def lambda_bounds(kp, kd, tau_bar, variant, lambdas, **search):
-    """Best upper bound of each single mode λ (``search``: :func:`bounds.mode_upper_bound`'s
-    settings).
+def lambda_bounds(kp, kd, tau_bar, variant, lambdas, search: SearchSettings | None = None):
+    """Best upper bound of each single mode λ (``search``: the sequences tried by
+    :func:`bounds.mode_upper_bound`).
 
     Returns
     -------
@@ -83,16 +90,16 @@ def lambda_bounds(kp, kd, tau_bar, variant, lambdas, **search):
     A, B = system_matrices(kp, kd, variant)
     rows = []
     for lam in sorted(float(x) for x in lambdas):
-        b = bounds.mode_upper_bound(A, mode_parameter(variant, lam) * B, tau_bar, **search)
+        b = bounds.mode_upper_bound(A, mode_parameter(variant, lam) * B, tau_bar, search)
         rows.append({"variant": variant, "lambda": lam, "upper_bound": b["upper_bound"],
                      "constant_bound": b["constant_bound"],
                      "worst_sequence": b["worst_sequence"]})
     return rows
 
 
-def tau_bounds(eigenvalues, kp, kd, tau_bars, variant, **search):
+def tau_bounds(eigenvalues, kp, kd, tau_bars, variant, search: SearchSettings | None = None):
     """Network bound (minimum over the graph's modes) for each τ̄ (``search``: the
-    settings of :func:`bounds.mode_upper_bound`).
+    sequences tried by :func:`bounds.mode_upper_bound`).
 
     Returns
     -------
@@ -102,7 +109,7 @@ def tau_bounds(eigenvalues, kp, kd, tau_bars, variant, **search):
     A, B = system_matrices(kp, kd, variant)
     out = []
     for tau in sorted(tau_bars):
-        ub = min(bounds.mode_upper_bound(A, c * B, tau, **search)["upper_bound"]
+        ub = min(bounds.mode_upper_bound(A, c * B, tau, search)["upper_bound"]
                  for c in mode_parameter(variant, lams))
         out.append({"variant": variant, "tau_bar": float(tau), "upper_bound": ub})
     return out

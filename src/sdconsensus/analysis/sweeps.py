@@ -20,6 +20,7 @@ from sdconsensus.analysis import bounds as _bounds
 from sdconsensus.analysis import mode_tables as certify
 from sdconsensus.domains import DENSE_LIMIT
 from sdconsensus.modes import distinct_modes, mode_parameter, system_matrices
+from sdconsensus.settings import BracketSettings, CertificationSettings
 
 log = logging.getLogger(__name__)
 
@@ -116,10 +117,20 @@ def graph_modes(spec):
     return n, np.array([hi, lo]), (lo, hi)
 
 
-def run_chunk(chunk: dict, tol=1e-4, margin=1e-7, cells=None, n_grid=_bounds.DEFAULT_GRID,
-              soundness_tol=certify.DEFAULT_SOUNDNESS_TOL, progress=None, h_min=0.0):
-    """Certify every k_d of one chunk; one row per configuration (see :data:`COLUMNS`)."""
+def run_chunk(chunk: dict, certification: CertificationSettings | None = None,
+              n_grid=_bounds.DEFAULT_GRID, bracket: BracketSettings | None = None,
+              progress=None):
+    """Certify every k_d of one chunk; one row per configuration (see :data:`COLUMNS`).
+
+    ``certification`` (default ``CertificationSettings()``) is how each configuration is
+    certified, ``n_grid`` the constant-sampling bound it is judged against with
+    ``bracket`` (default ``BracketSettings()``).
+    """
     from sdconsensus.families.intervals import max_alpha_interval
+
+    c = CertificationSettings() if certification is None else certification
+    soundness_tol = (BracketSettings() if bracket is None else bracket).soundness_tol
+    tol, h_min = c.tol, c.h_min
 
     spec, variant, method = chunk["graph"], chunk["variant"], chunk["method"]
     tau, kp = chunk["tau_bar"], chunk["kp"]
@@ -129,18 +140,18 @@ def run_chunk(chunk: dict, tol=1e-4, margin=1e-7, cells=None, n_grid=_bounds.DEF
         start = time.perf_counter()
         A, B = system_matrices(kp, kd, variant)
         cs = mode_parameter(variant, lams)
-        ub = [_bounds.constant_sampling_bound(A, c * B, tau, n_grid=n_grid,
-                                              h_min=h_min).upper_bound for c in cs]
+        ub = [_bounds.constant_sampling_bound(A, f * B, tau, n_grid=n_grid,
+                                              h_min=h_min).upper_bound for f in cs]
         failures = 0
         if interval is not None and families.supports_vertices(method):
-            res = max_alpha_interval(A, B, tau, *interval, method=method, tol=tol,
-                                     margin=margin, variant=variant)
+            res = max_alpha_interval(A, B, tau, *interval, method=method, certification=c,
+                                     variant=variant)
             alpha, binding, by = res.alpha, None, "interval"
             failures = res.solver_failures
         elif interval is not None:
             alpha, binding, by = None, None, f"skipped: {method} needs every mode"
         else:
-            fam = families.make(method, A, B, tau, margin=margin, cells=cells, h_min=h_min)
+            fam = families.make(method, A, B, tau, c)
 
             def counted(res):
                 nonlocal failures

@@ -26,6 +26,7 @@ import numpy as np
 from sdconsensus import families
 from sdconsensus.engine import ConicFamily
 from sdconsensus.modes import mode_parameter
+from sdconsensus.settings import CertificationSettings
 
 
 @dataclasses.dataclass
@@ -91,9 +92,11 @@ def certify_interval(family: ConicFamily, a, b, alpha, max_depth=4, variant=None
     return rec(float(a), float(b), 0), solves, failures
 
 
-def max_alpha_interval(A, B, tau_bar, a, b, method="derived", tol=1e-4, max_depth=4,
-                       margin=None, variant=None):
-    """Largest α certified for every λ ∈ ``[a, b]`` (bisection over α).
+def max_alpha_interval(A, B, tau_bar, a, b, method="derived",
+                       certification: CertificationSettings | None = None, max_depth=4,
+                       variant=None):
+    """Largest α certified for every λ ∈ ``[a, b]`` (bisection over α, to the tolerance of
+    ``certification``, default ``CertificationSettings()``).
 
     ``variant`` (optional): λ is certified at ``modes.mode_parameter(variant, λ)``.
 
@@ -101,8 +104,9 @@ def max_alpha_interval(A, B, tau_bar, a, b, method="derived", tol=1e-4, max_dept
     -------
     IntervalCertificate
     """
-    kw = {} if margin is None else {"margin": margin}
-    fam = families.make(method, A, B, tau_bar, **kw)
+    c = CertificationSettings() if certification is None else certification
+    tol = c.tol
+    fam = families.make(method, A, B, tau_bar, c)
     solves = failures = 0
     ca = _parameter(variant)(a)
     lo, hi, best = 0.0, fam.cap([(ca, ca * ca)]), None

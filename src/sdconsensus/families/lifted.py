@@ -35,9 +35,10 @@ from sdconsensus.engine import (
     Layout,
 )
 from sdconsensus.modes import sampled_generator
+from sdconsensus.settings import CertificationSettings
 
 #: grid points of the search for P (the verification does not depend on them)
-DEFAULT_CELLS = 32
+DEFAULT_CELLS = CertificationSettings.cells
 #: relative inflation of every computed norm, for round-off (see docs/lifted.md)
 ROUNDOFF = 1e-12
 

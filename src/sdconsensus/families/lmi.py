@@ -38,6 +38,8 @@ from sdconsensus.engine import (
     Layout,
 )
 
+#: the two readings of the (2,2) block; :data:`sdconsensus.families.FAMILIES` registers
+#: them under these names, as :class:`PrintedLMI` and :class:`DerivedLMI`
 METHODS = ("printed", "derived")
 
 

@@ -1,13 +1,16 @@
-"""Result tables (CSV, Markdown, LaTeX) and the paper's claims beside them."""
+"""Result tables: their columns and rows, and writing them as CSV, Markdown and LaTeX.
+
+The paper's claims beside the results (the ``paper_claim`` column) come from
+:mod:`sdconsensus.paper_facts`.
+"""
 
 from __future__ import annotations
 
-import functools
 import math
-from importlib import resources
 
 import pandas as pd
-import yaml
+
+from sdconsensus.paper_facts import paper_claim
 
 MODE_COLUMNS = ["graph", "kp", "kd", "tau_bar", "variant", "method", "lambda", "alpha",
                 "upper_bound", "valid", "consistent", "h_min", "multiplicity", "h",
@@ -24,32 +27,14 @@ KEY = ["graph", "kp", "kd", "tau_bar", "variant", "method"]
 DIGITS = 6
 
 
-@functools.lru_cache(maxsize=1)
-def paper_facts() -> dict:
-    """The paper's example and claims, as packaged data (claims, not results)."""
-    text = resources.files("sdconsensus").joinpath("data/paper_facts.yaml").read_text()
-    return yaml.safe_load(text)
+def protocol_columns() -> list:
+    """Columns of :func:`protocol_comparison`: one per method, in the order of
+    :data:`sdconsensus.families.METHODS`, between the protocol and its best certificate."""
+    from sdconsensus.families import METHODS  # the solvers' imports, only where needed
 
-
-def paper_claim(graph, kp, kd, tau_bar, variant):
-    """The decay rate the paper states for this configuration, or ``None``.
-
-    The paper states rates for its own protocol only (``full``, ``position``); the
-    self-sampled variants have no claim.
-    """
-    ex = paper_facts()["example"]
-    if graph != "paper" or (kp, kd, tau_bar) != (ex["kp"], ex["kd"], ex["tau_bar"]):
-        return None
-    for c in paper_facts()["claims"]:
-        if c.get("variant") == variant and "alpha" in c:
-            return float(c["alpha"])
-    return None
-
-
-PROTOCOL_COLUMNS = ["graph", "kp", "kd", "tau_bar", "h_min", "variant", "protocol", "sends",
-                    "own_state", "printed", "derived", "lifted", "polar", "best_alpha",
-                    "best_method", "upper_bound", "binding_lambda", "paper_claim",
-                    "bound_vs_paper"]
+    return ["graph", "kp", "kd", "tau_bar", "h_min", "variant", "protocol", "sends",
+            "own_state", *METHODS, "best_alpha", "best_method", "upper_bound",
+            "binding_lambda", "paper_claim", "bound_vs_paper"]
 
 
 def protocol_comparison(certs: pd.DataFrame) -> pd.DataFrame:
@@ -90,7 +75,7 @@ def protocol_comparison(certs: pd.DataFrame) -> pd.DataFrame:
         rec["binding_lambda"] = float(bind.iloc[0]) if len(bind) else None
         rec["paper_claim"] = first.get("paper_claim")
         rows.append(rec)
-    df = pd.DataFrame(rows, columns=PROTOCOL_COLUMNS)
+    df = pd.DataFrame(rows, columns=protocol_columns())
     ratio = []
     for r in df.to_dict("records"):
         ref = None
@@ -110,7 +95,8 @@ def protocol_comparison(certs: pd.DataFrame) -> pd.DataFrame:
 
 
 def modes_frame(summaries) -> pd.DataFrame:
-    """One row per (configuration, mode) from :func:`certify.network_summary` output."""
+    """One row per (configuration, mode) from
+    :func:`sdconsensus.analysis.mode_tables.network_summary` output."""
     rows = [{k: r.get(k) for k in MODE_COLUMNS} for s in summaries for r in s["modes"]]
     return _sorted(pd.DataFrame(rows, columns=MODE_COLUMNS), extra=["lambda"],
                    ascending_extra=[False])

@@ -4,24 +4,28 @@ from __future__ import annotations
 
 import time
 
-from sdconsensus import asynchronous as async_lib
 from sdconsensus import io
+from sdconsensus.asynchronous import (
+    async_experiment,
+    async_intervals,
+    simulate_async,
+    summary_row,
+)
 from sdconsensus.simulate import initial_conditions
 from sdconsensus.stages import figure_pairs, log
 
 
-def asynchronous(*, graph_json, table, json, npz, kp, kd, tau_bar, laws, runs, horizon, low,
-                 high, seed, tol, certify_max_agents, bound_starts, graph, variant):
+def asynchronous(*, graph_json, table, json, npz, asynchronous, graph, variant):
     import numpy as np
     import pandas as pd
 
+    s = asynchronous
+    kp, kd, tau_bar, laws = s.kp, s.kd, s.tau_bar, s.laws
     g = io.read_json(graph_json)
     adj = np.array(g["adjacency"], float)
     start = time.perf_counter()
-    attempt = adj.shape[0] <= certify_max_agents
-    exp = async_lib.async_experiment(adj, kp, kd, variant, tau_bar, laws, runs, seed, horizon,
-                                     low, high, tol=tol, certify=attempt,
-                                     bound_starts=bound_starts, spec=g["name"])
+    exp = async_experiment(adj, variant, s, spec=g["name"])
+    attempt = exp["certified_attempted"]
     df = pd.DataFrame(exp["rows"]).assign(graph=g["name"], kp=kp, kd=kd, tau_bar=tau_bar,
                                           variant=variant)
     for law, grp in df.groupby("law", sort=False):
@@ -33,15 +37,15 @@ def asynchronous(*, graph_json, table, json, npz, kp, kd, tau_bar, laws, runs, h
         log.info("asynchronous certificate: %s", exp["certified"])
     else:
         log.info("%d agents > %d: no asynchronous certificate attempted", adj.shape[0],
-                 certify_max_agents)
+                 s.certify_max_agents)
     # one run of the first law, densely, for the figure in the paper's layout
-    rng = np.random.default_rng([int(seed), 2])
+    rng = np.random.default_rng([s.seed, 2])
     x0, v0 = initial_conditions(rng, adj.shape[0])
-    h = async_lib.async_intervals(rng, adj.shape[0], tau_bar, horizon, laws[0], low, high)
-    sim = async_lib.simulate_async(adj, kp, kd, variant, x0, v0, h, horizon, dense=4)
+    h = async_intervals(rng, adj.shape[0], tau_bar, s.horizon, laws[0], s.low, s.high)
+    sim = simulate_async(adj, kp, kd, variant, x0, v0, h, s.horizon, dense=4)
     io.write_csv(table, df)
     io.write_json(json, dict(graph=g["name"], variant=variant, kp=kp, kd=kd, tau_bar=tau_bar,
-                             certified=exp["certified"], certified_attempted=attempt, tol=tol,
+                             certified=exp["certified"], certified_attempted=attempt, tol=s.tol,
                              slowest_schedule_rate=exp["slowest_schedule_rate"],
                              slowest_schedule_period=exp["slowest_schedule_period"],
                              empirical_min=float(df["rate"].min()), figure_law=laws[0]))
@@ -54,15 +58,15 @@ def asynchronous_table(*, tables, records, npz, certificates, tables_out, decay_
     import numpy as np
     import pandas as pd
 
-    from sdconsensus.output import figures
+    from sdconsensus.output import evidence_figures, figures
     from sdconsensus.output import tables as tables_lib
 
     runs = pd.concat([pd.read_csv(p) for p in tables], ignore_index=True)
     recs = [io.read_json(p) for p in records]
     certs = pd.read_csv(certificates)
-    rows = [async_lib.summary_row(rec, runs, certs) for rec in recs]
+    rows = [summary_row(rec, runs, certs) for rec in recs]
     tables_lib.write_tables(pd.DataFrame(rows), tables_out)
-    figures.async_decay_figure(runs, recs, certs, decay_figure, style)
+    evidence_figures.async_decay_figure(runs, recs, certs, decay_figure, style)
     for rec, path, paths in zip(recs, npz, figure_pairs(states_figures), strict=True):
         with np.load(path) as z:
             sim = {k: z[k] for k in ("t", "x", "v")}

@@ -9,17 +9,13 @@ from sdconsensus.analysis import mode_tables as certify
 from sdconsensus.stages import log
 
 
-def bounds(*, graph_json, table, kp, kd, tau_bar, n_grid, sequence_length, sequence_grid,
-           search_length, search_starts, search_seed, h_min, graph, variant):
+def bounds(*, graph_json, table, kp, kd, tau_bar, search, graph, variant):
     import pandas as pd
 
     g = io.read_json(graph_json)
     start = time.perf_counter()
     rows = certify.bound_modes_table(g["name"], g["eigenvalues"], kp, kd, tau_bar, variant,
-                                     n_grid=n_grid, sequence_length=sequence_length,
-                                     sequence_grid=sequence_grid, search_length=search_length,
-                                     search_starts=search_starts, h_min=h_min,
-                                     seed=search_seed, progress=log.info)
+                                     search, progress=log.info)
     io.write_csv(table, pd.DataFrame(rows))
     log.info("%s: %d mode bounds (%s) in %.2f s", graph, len(rows), variant,
              time.perf_counter() - start)

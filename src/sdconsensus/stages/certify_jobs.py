@@ -9,16 +9,14 @@ from sdconsensus.analysis import mode_tables as certify_lib
 from sdconsensus.stages import log
 
 
-def certify(*, graph_json, table, kp, kd, tau_bar, tol, margin, backend, cells, order, h_min,
-            graph, variant, method):
+def certify(*, graph_json, table, kp, kd, tau_bar, certification, graph, variant, method):
     import pandas as pd
 
     g = io.read_json(graph_json)
     start = time.perf_counter()
     rows = certify_lib.certify_modes_table(g["name"], g["eigenvalues"], kp, kd, tau_bar,
-                                           variant, method, tol=tol, margin=margin,
-                                           backend=backend, cells=cells, order=order,
-                                           h_min=h_min, progress=log.info)
+                                           variant, method, certification,
+                                           progress=log.info)
     io.write_csv(table, pd.DataFrame(rows))
     fails = sum(r["solver_failures"] for r in rows)
     log.info("%s: %d mode certificates (%s/%s) in %.2f s, %d solver failures counted as "

@@ -15,39 +15,31 @@ def _write(path, rows):
     io.write_csv(path, pd.DataFrame(rows))
 
 
-def curve_lambda(*, table, kp, kd, tau_bar, points, tol, margin, cells, order, h_min, variant,
-                 method):
+def curve_lambda(*, table, kp, kd, tau_bar, points, certification, variant, method):
     start = time.perf_counter()
     rows = curves_lib.lambda_curve(kp, kd, tau_bar, variant, method,
-                                   curves_lib.lambda_grid(points), tol=tol, margin=margin,
-                                   cells=cells, order=order, h_min=h_min, progress=log.info)
+                                   curves_lib.lambda_grid(points), certification,
+                                   progress=log.info)
     _write(table, rows)
     log.info("%d points in %.2f s", len(rows), time.perf_counter() - start)
 
 
-def curve_tau(*, graph_json, table, kp, kd, tau_bars, tol, margin, cells, order, h_min, n_grid,
-              variant, method):
+def curve_tau(*, graph_json, table, kp, kd, tau_bars, certification, n_grid, variant, method):
     start = time.perf_counter()
     g = io.read_json(graph_json)
-    rows = curves_lib.tau_curve(g["eigenvalues"], kp, kd, tau_bars, variant, method, tol=tol,
-                                margin=margin, cells=cells, order=order, h_min=h_min,
-                                n_grid=n_grid, progress=log.info)
+    rows = curves_lib.tau_curve(g["eigenvalues"], kp, kd, tau_bars, variant, method,
+                                certification, n_grid=n_grid, progress=log.info)
     _write(table, rows)
     log.info("%d tau_bar values in %.2f s", len(rows), time.perf_counter() - start)
 
 
-def curve_bounds(*, graph_json, lam, tau, kp, kd, tau_bar, tau_bars, points, n_grid,
-                 sequence_length, sequence_grid, search_length, search_starts, search_seed,
-                 h_min, variant):
+def curve_bounds(*, graph_json, lam, tau, kp, kd, tau_bar, tau_bars, points, search, variant):
     start = time.perf_counter()
-    search = dict(n_grid=n_grid, sequence_length=sequence_length, sequence_grid=sequence_grid,
-                  search_length=search_length, search_starts=search_starts, h_min=h_min,
-                  seed=search_seed)
     rows = curves_lib.lambda_bounds(kp, kd, tau_bar, variant, curves_lib.lambda_grid(points),
-                                    **search)
+                                    search)
     _write(lam, rows)
     g = io.read_json(graph_json)
-    trows = curves_lib.tau_bounds(g["eigenvalues"], kp, kd, tau_bars, variant, **search)
+    trows = curves_lib.tau_bounds(g["eigenvalues"], kp, kd, tau_bars, variant, search)
     _write(tau, trows)
     log.info("bounds for %d lambda and %d tau_bar values in %.2f s", len(rows), len(trows),
              time.perf_counter() - start)

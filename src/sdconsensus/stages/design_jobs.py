@@ -7,20 +7,16 @@ from sdconsensus.analysis import design as design_lib
 from sdconsensus.stages import figure_pairs, log
 
 
-def design(*, graph_json, json, tau_bar, methods, kp_range, kd_range, grid, tol, compare,
-           margin, cells, order, h_min, bound_search, graph, variant):
+def design(*, graph_json, json, design, certification, search, graph, variant):
     g = io.read_json(graph_json)
-    res = design_lib.design_gains(g["eigenvalues"], tau_bar, variant, methods,
-                                  kp_range=tuple(kp_range), kd_range=tuple(kd_range),
-                                  grid=tuple(grid), tol=tol, compare=tuple(compare),
-                                  margin=margin, cells=cells, order=order, h_min=h_min,
-                                  bound_search=bound_search, progress=log.info)
+    res = design_lib.design_gains(g["eigenvalues"], variant, design, certification, search,
+                                  progress=log.info)
     # the wall time goes to the log, not the record, so that reruns give identical files
     record = dict(res.to_dict(), graph=g["name"])
     record.pop("wall_time", None)
     io.write_json(json, record)
     log.info("designed %s/%s: kp=%s kd=%s alpha=%s (compare %s: %s), %d gain points in %.1f s",
-             graph, variant, res.kp, res.kd, res.alpha, list(compare),
+             graph, variant, res.kp, res.kd, res.alpha, list(design.compare or []),
              None if res.compare is None else res.compare.alpha, res.n_evaluations,
              res.wall_time)
 
@@ -28,13 +24,12 @@ def design(*, graph_json, json, tau_bar, methods, kp_range, kd_range, grid, tol,
 def design_table(*, designs, tables_out, figures, style):
     import pandas as pd
 
-    from sdconsensus.output import figures as figures_lib
-    from sdconsensus.output import tables
+    from sdconsensus.output import evidence_figures, tables
 
     records = [io.read_json(p) for p in designs]
     df = pd.DataFrame([design_lib.table_row(r) for r in records])
     tables.write_tables(df, tables_out)
     for rec, paths in zip(records, figure_pairs(figures), strict=True):
-        figures_lib.design_figure(rec, paths, style)
+        evidence_figures.design_figure(rec, paths, style)
     log.info("%d designs tabulated", len(records))
 

@@ -6,27 +6,28 @@ import json
 import time
 
 from sdconsensus import io
-from sdconsensus.analysis import evidence as evidence_lib
+from sdconsensus.analysis import decay as decay_lib  # the stages below take its names
+from sdconsensus.analysis.claims import audit_claims
+from sdconsensus.analysis.consensus import consensus_table
 from sdconsensus.output import tables
 from sdconsensus.stages import log
 
 
-def decay(*, graph_json, bounds_table, table, kp, kd, tau_bar, low, high, runs, horizon, seed,
-          bounds, graph, variant):
+def decay(*, graph_json, bounds_table, table, evidence, search, graph, variant):
     import numpy as np
     import pandas as pd
 
+    kp, kd, tau_bar = evidence.kp, evidence.kd, evidence.tau_bar
     g = io.read_json(graph_json)
     start = time.perf_counter()
-    worst = evidence_lib.stored_worst_sequence(pd.read_csv(bounds_table,
-                                                           dtype={"worst_sequence": str}),
-                                               kp, kd, tau_bar)
+    worst = decay_lib.stored_worst_sequence(pd.read_csv(bounds_table,
+                                                        dtype={"worst_sequence": str}),
+                                            kp, kd, tau_bar)
     if worst is None:
         log.info("no stored bound for kp=%g kd=%g tau_bar=%g: searching the worst sequence",
                  kp, kd, tau_bar)
-    rows = evidence_lib.monte_carlo(np.array(g["adjacency"], float), np.array(g["pi"]),
-                                    g["eigenvalues"], kp, kd, tau_bar, variant, runs, seed,
-                                    horizon, low, high, bounds=bounds, worst=worst)
+    rows = decay_lib.monte_carlo(np.array(g["adjacency"], float), np.array(g["pi"]),
+                                 g["eigenvalues"], variant, evidence, search, worst=worst)
     df = pd.DataFrame(rows).assign(graph=g["name"], kp=kp, kd=kd, tau_bar=tau_bar,
                                    variant=variant)
     io.write_csv(table, df)
@@ -39,34 +40,33 @@ def decay(*, graph_json, bounds_table, table, kp, kd, tau_bar, low, high, runs, 
 def decay_table(*, decay, certificates, tables_out, figure, style):
     import pandas as pd
 
-    from sdconsensus.output import figures
+    from sdconsensus.output import evidence_figures
 
-    df = evidence_lib.decay_table([pd.read_csv(p, dtype={"sequence": str}) for p in decay])
+    df = decay_lib.decay_table([pd.read_csv(p, dtype={"sequence": str}) for p in decay])
     tables.write_tables(df, tables_out)
-    figures.decay_figure(df, pd.read_csv(certificates), figure, style)
+    evidence_figures.decay_figure(df, pd.read_csv(certificates), figure, style)
     log.info("decay table: %d runs", len(df))
 
 
 def consensus_value(*, sims, variants, tables_out, figure, kp, kd, tau_bar, style):
     import pandas as pd
 
-    from sdconsensus.output import figures
+    from sdconsensus.output import evidence_figures
 
     sims = [sims] if isinstance(sims, str) else sims
-    rows = evidence_lib.consensus_table({v: io.read_npz(p) for v, p in
-                                         zip(variants, sims, strict=True)}, kp, kd)
+    rows = consensus_table({v: io.read_npz(p) for v, p in
+                            zip(variants, sims, strict=True)}, kp, kd)
     df = pd.DataFrame(rows)
     tables.write_tables(df, tables_out)
     log.info("consensus value: %s", df[["variant", "predicted_position", "simulated_position",
                                         "position_error"]].to_dict("records"))
-    figures.beta_figure(kp, kd, tau_bar, figure, style, variants=variants)
+    evidence_figures.beta_figure(kp, kd, tau_bar, figure, style, variants=variants)
 
 
 def claims(*, certificates, modes, decay, tables_out):
     import pandas as pd
 
-    rows = evidence_lib.audit_claims(pd.read_csv(certificates), pd.read_csv(modes),
-                                     pd.read_csv(decay))
+    rows = audit_claims(pd.read_csv(certificates), pd.read_csv(modes), pd.read_csv(decay))
     for r in rows:
         r["values"] = json.dumps(r.get("values", {}), sort_keys=True)
     df = pd.DataFrame(rows, columns=["id", "claim", "computed", "how", "verdict", "values"])

@@ -5,8 +5,8 @@ from __future__ import annotations
 import os
 
 from sdconsensus import io
-from sdconsensus.analysis import evidence
-from sdconsensus.output import article as report
+from sdconsensus.analysis.decay import FIT_SKIP, periodic_fit_modes
+from sdconsensus.output import article, article_checks, extensions
 from sdconsensus.stages import log
 
 
@@ -16,9 +16,9 @@ def paper(*, tex, bib, graph_json, certificates, modes, decay, consensus, claims
     import numpy as np
     import pandas as pd
 
-    settings = dict(settings, fit_skip=evidence.FIT_SKIP)
+    settings = dict(settings, fit_skip=FIT_SKIP)
     with open(tex) as fh:
-        typed = report.typed_numbers(fh.read(), settings)
+        typed = article_checks.typed_numbers(fh.read(), settings)
     if typed:
         raise ValueError(f"{len(typed)} hand-typed number(s) in {tex} that must come from "
                          f"macros.tex, first: {typed[0]}")
@@ -31,20 +31,20 @@ def paper(*, tex, bib, graph_json, certificates, modes, decay, consensus, claims
     per = dec[(dec["graph"] == "paper") & (dec["variant"] == "full") & (dec["law"] == "periodic")]
     if len(per):
         r = per.iloc[0]
-        fit = evidence.periodic_fit_modes(np.array(g["adjacency"], float), r["kp"], r["kd"],
-                                          r["tau_bar"], "full", int(per["run"].max()) + 1,
-                                          settings["seed"], r["t_start"], r["t_end"])
+        fit = periodic_fit_modes(np.array(g["adjacency"], float), r["kp"], r["kd"],
+                                 r["tau_bar"], "full", int(per["run"].max()) + 1,
+                                 settings["seed"], r["t_start"], r["t_end"])
         log.info("periodic fit taken apart: %s", fit)
-    parts = report.report_tables(certs, mds, cons, clm, settings)
+    parts = article.report_tables(certs, mds, cons, clm, settings)
     extra = {os.path.basename(p)[:-4]: pd.read_csv(p) for p in extra_tables}
-    parts["extensions"] = report.extensions_text(
+    parts["extensions"] = extensions.extensions_text(
         extra, {os.path.basename(p)[:-4] for p in extra_figures}, settings)
-    io.write_text(macros, report.macros(certs, mds, dec, cons, g["eigenvalues"], br, clm,
-                                        settings, io.read_json(provenance), fit)
-                  + report.beyond_macro(parts["extensions"]))
+    io.write_text(macros, article.macros(certs, mds, dec, cons, g["eigenvalues"], br, clm,
+                                         settings, io.read_json(provenance), fit)
+                  + extensions.beyond_macro(parts["extensions"]))
     by_name = {os.path.basename(p): p for p in generated}
     for name, text in parts.items():
         io.write_text(by_name[f"{name}_report.tex"], text)
-    out = report.build_pdf(tex, dict({"macros.tex": macros}, **by_name),
-                           os.path.dirname(figures[0]), pdf, latex_log, bib=bib)
+    out = article_checks.build_pdf(tex, dict({"macros.tex": macros}, **by_name),
+                                   os.path.dirname(figures[0]), pdf, latex_log, bib=bib)
     log.info("latexmk finished\n%s", out[-2000:])

@@ -7,10 +7,10 @@ from sdconsensus.output import tables as tables_lib
 from sdconsensus.stages import log
 
 
-def tables(*, certificates, bounds, modes, network, brackets, soundness_tol):
+def tables(*, certificates, bounds, modes, network, brackets, bracket):
     certs = [r for p in certificates for r in io.read_records(p)]
     bnds = [r for p in bounds for r in io.read_records(p)]
-    summaries = tables_lib.summaries(certs, bnds, soundness_tol)
+    summaries = tables_lib.summaries(certs, bnds, bracket.soundness_tol)
     tables_lib.write_tables(tables_lib.modes_frame(summaries), modes)
     frame = tables_lib.certificates_frame(summaries)
     tables_lib.write_tables(frame, network)
@@ -32,7 +32,7 @@ def protocols(*, certificates, tables_out, figure, style, example):
     """The paper's protocol against the self-sampled one: table and figure."""
     import pandas as pd
 
-    from sdconsensus.output import figures
+    from sdconsensus.output import evidence_figures
 
     df = tables_lib.protocol_comparison(pd.read_csv(certificates))
     tables_lib.write_tables(df, tables_out)
@@ -41,7 +41,7 @@ def protocols(*, certificates, tables_out, figure, style, example):
             & (df["kd"] == example["kd"]) & (df["tau_bar"] == example["tau_bar"])]
     shown = ex if len(ex) else df[(df[["graph", "kp", "kd", "tau_bar"]]
                                    == df[["graph", "kp", "kd", "tau_bar"]].iloc[0]).all(axis=1)]
-    figures.protocols_figure(shown, figure, style)
+    evidence_figures.protocols_figure(shown, figure, style)
     for r in df.to_dict("records"):
         log.info("%s kp=%g kd=%g tau_bar=%g %-22s best alpha=%s (%s) bound=%.6f",
                  r["graph"], r["kp"], r["kd"], r["tau_bar"], r["protocol"], r["best_alpha"],

@@ -1,0 +1,132 @@
+"""The pipeline's asynchronous experiment: empirical decay, Monte Carlo, summary.
+
+* :func:`async_decay` — the empirical decay rate of the disagreement of a run
+  (:func:`sdconsensus.analysis.decay.fit_decay`, as the project's Monte Carlo does).
+* :func:`async_monte_carlo` — seeded runs per sampling law.
+* :func:`async_experiment` — what the pipeline and the CLI report for one graph and
+  variant: the runs, the slowest periodic schedule found and the certificate.
+* :func:`summary_row` — one row of the asynchronous table.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sdconsensus.analysis.decay import fit_decay
+from sdconsensus.asynchronous.functional import certify_async
+from sdconsensus.asynchronous.schedules import async_intervals, async_upper_bound
+from sdconsensus.asynchronous.simulator import AsyncSimulation, simulate_async
+from sdconsensus.settings import AsyncSettings
+from sdconsensus.simulate import disagreement
+
+
+def disagreement_norm(x, v, pi):
+    """``‖x − 1πᵀx‖ + ‖v − 1πᵀv‖`` per row (the quantity the project's fits use)."""
+    return (np.linalg.norm(disagreement(x, pi), axis=1)
+            + np.linalg.norm(disagreement(v, pi), axis=1))
+
+
+def async_decay(sim: AsyncSimulation, pi, skip: float = 0.2, max_points: int = 4000):
+    """Empirical decay rate of the disagreement of a run.
+
+    The norm is taken at the events and fitted by :func:`sdconsensus.analysis.decay.fit_decay`
+    on at most ``max_points`` events spread evenly in time (as
+    :func:`sdconsensus.analysis.decay.monte_carlo` does, so fast agents do not weigh more).
+
+    Returns
+    -------
+    dict
+        The fit (``rate`` in 1/s, ``stderr``, ``residual``, ``t_start``, ``t_end``,
+        ``points``).
+    """
+    t = sim.t_events
+    d = disagreement_norm(sim.x_events, sim.v_events, pi)
+    grid = np.linspace(t[0], t[-1], min(t.size, int(max_points)))
+    keep = np.unique(np.minimum(np.searchsorted(t, grid), t.size - 1))
+    return fit_decay(t[keep], d[keep], skip=skip)
+
+def async_monte_carlo(adj, variant: str, settings: AsyncSettings | None = None,
+                      spec: str = ""):
+    """Fitted decay rates of seeded asynchronous runs, per law and run.
+
+    With the gains, τ̄, laws, runs, horizon, law bounds and seed of ``settings``
+    (default ``AsyncSettings()``), run ``r`` of law ``ℓ`` draws its initial conditions
+    and every agent's intervals from ``numpy.random.default_rng([seed, crc32(spec), r,
+    index of ℓ])``, so adding a law or a run leaves the others' draws unchanged.
+
+    Returns
+    -------
+    list of dict with ``law, run, events`` and the fit of :func:`async_decay`
+    """
+    import zlib
+
+    from sdconsensus.simulate import initial_conditions
+
+    s = AsyncSettings() if settings is None else settings
+    a = np.asarray(adj, float)
+    n = a.shape[0]
+    deg = a.sum(axis=1)
+    pi = deg / deg.sum()
+    rows = []
+    for li, law in enumerate(s.laws):
+        for run in range(s.runs):
+            rng = np.random.default_rng([s.seed, zlib.crc32(spec.encode()), run, li])
+            x0, v0 = initial_conditions(rng, n)
+            h = async_intervals(rng, n, s.tau_bar, s.horizon, law, s.low, s.high)
+            sim = simulate_async(a, s.kp, s.kd, variant, x0, v0, h, s.horizon)
+            rows.append(dict(law=law, run=run, events=int(sim.t_events.size - 1),
+                             **async_decay(sim, pi)))
+    return rows
+
+
+def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
+                     spec: str = "") -> dict:
+    """What the pipeline and the CLI report for one graph and variant.
+
+    The Monte Carlo runs of :func:`async_monte_carlo`, the slowest periodic asynchronous
+    schedule that :func:`async_upper_bound` finds for the disagreement (its
+    ``bound_starts`` starts drawn from ``default_rng([seed, 1])``), and :func:`certify_async`
+    to the settings' tolerance when ``settings.certify`` and the graph has at most
+    ``settings.certify_max_agents`` agents.
+
+    Returns
+    -------
+    dict with ``rows`` (the runs), ``slowest_schedule_rate`` (1/s),
+    ``slowest_schedule_period`` (s), ``certified`` (1/s, or None) and
+    ``certified_attempted``
+    """
+    s = AsyncSettings() if settings is None else settings
+    certify = s.certify and np.asarray(adj).shape[0] <= s.certify_max_agents
+    rows = async_monte_carlo(adj, variant, s, spec=spec)
+    bound = async_upper_bound(adj, s.kp, s.kd, variant, s.tau_bar,
+                              np.random.default_rng([s.seed, 1]), starts=s.bound_starts,
+                              key="disagreement_rate")
+    cert = certify_async(adj, s.kp, s.kd, variant, s.tau_bar, tol=s.tol).alpha if certify \
+        else None
+    return dict(rows=rows, slowest_schedule_rate=float(bound["rate"]),
+                slowest_schedule_period=float(bound["period"]), certified=cert,
+                certified_attempted=bool(certify), evaluations=int(bound["evaluations"]))
+
+
+def summary_row(record, runs, certs) -> dict:
+    """One row of the asynchronous table: certificate, bound, Monte Carlo, synchronous.
+
+    ``runs`` are the Monte Carlo rows of every (graph, variant), ``certs`` the synchronous
+    certificate table; ``below_certificate`` counts runs whose fitted rate falls below the
+    asynchronous certificate (a sound certificate leaves none).
+    """
+    d = runs[(runs["graph"] == record["graph"]) & (runs["variant"] == record["variant"])]
+    slowest = d.loc[d["rate"].idxmin()]
+    c = certs[(certs["graph"] == record["graph"]) & (certs["kp"] == record["kp"])
+              & (certs["kd"] == record["kd"]) & (certs["tau_bar"] == record["tau_bar"])
+              & (certs["variant"] == record["variant"])]
+    cert = record.get("certified")
+    return dict(graph=record["graph"], variant=record["variant"], kp=record["kp"],
+                kd=record["kd"], tau_bar=record["tau_bar"], certified=cert,
+                certified_attempted=bool(record.get("certified_attempted", True)),
+                slowest_schedule=record["slowest_schedule_rate"],
+                empirical_min=float(slowest["rate"]), empirical_min_law=slowest["law"],
+                runs=int(len(d)),
+                below_certificate=None if cert is None else int((d["rate"] < cert).sum()),
+                sync_best=float(c["best_alpha"].iloc[0]) if len(c) else None,
+                sync_bound=float(c["upper_bound"].iloc[0]) if len(c) else None)

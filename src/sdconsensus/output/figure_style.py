@@ -1,0 +1,176 @@
+"""The figures' common ground: style, saving with fixed metadata, layout checks, legends.
+
+Every figure is written as PDF and PNG with fixed metadata (no creation dates or
+version strings), so that reruns produce identical bytes; :func:`save` warns
+(:class:`FigureLayoutWarning`) about every text the canvas cuts off.  The figures
+themselves are in :mod:`sdconsensus.output.figures` (states, curves, brackets, sweeps)
+and :mod:`sdconsensus.output.evidence_figures` (decay, β, protocols, design,
+asynchronous exchange).
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from sdconsensus.io import atomic_path  # noqa: E402
+from sdconsensus.modes import VARIANTS  # noqa: E402
+
+_METADATA = {
+    ".pdf": {"Creator": "sdconsensus", "Producer": "sdconsensus", "CreationDate": None,
+             "ModDate": None},
+    ".png": {"Software": "sdconsensus"},
+}
+
+#: the default figure style: size in inches, resolution in dots per inch, font size in points
+STYLE = {"width": 6.4, "height": 5.2, "dpi": 150, "font_size": 9}
+
+
+def apply_style(style):
+    """The figure style: :data:`STYLE` updated with ``style``; sets matplotlib's rcParams.
+
+    ``width`` and ``height`` are in inches, ``font_size`` in points.
+    """
+    s = dict(STYLE)
+    s.update(style or {})
+    plt.rcParams.update({"font.size": s["font_size"], "pdf.fonttype": 42,
+                         "svg.hashsalt": "sdconsensus", "axes.grid": True,
+                         "grid.alpha": 0.3})
+    return s
+
+
+class FigureLayoutWarning(UserWarning):
+    """A label, legend or title of a figure is cut off by its canvas or overlaps another."""
+
+
+def _texts(fig):
+    """(description, artist) of every text a reader needs: titles, labels, ticks, legends."""
+    out = [("suptitle", fig._suptitle)] if fig._suptitle is not None else []
+    out += [(f"figure legend {k}", leg) for k, leg in enumerate(fig.legends)]
+    for k, ax in enumerate(fig.axes):
+        name = f"axes {k} ({ax.get_title() or ax.get_label()})"
+        out += [(f"{name} title", ax.title), (f"{name} x label", ax.xaxis.label),
+                (f"{name} y label", ax.yaxis.label)]
+        if ax.get_legend() is not None:
+            out.append((f"{name} legend", ax.get_legend()))
+    return out
+
+
+def layout_problems(fig, tol=1.0):
+    """What a reader of the saved canvas would miss, as one line per problem.
+
+    A title, axis label or legend (every entry of it) that reaches outside the canvas,
+    and tick labels of one axis that overlap each other, as matplotlib's renderer places
+    them (the figure is drawn).  ``tol`` is in pixels at the figure's dpi.
+    """
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    W, H = fig.bbox.width, fig.bbox.height
+    problems = []
+    for name, art in _texts(fig):
+        if not art.get_visible() or (hasattr(art, "get_text") and not art.get_text()):
+            continue
+        e = art.get_window_extent(r)
+        if e.x0 < -tol or e.y0 < -tol or e.x1 > W + tol or e.y1 > H + tol:
+            problems.append(f"{name} lies outside the canvas ({e.x0:.0f}, {e.y0:.0f}, "
+                            f"{e.x1:.0f}, {e.y1:.0f}) of {W:.0f}x{H:.0f} px")
+    for k, ax in enumerate(fig.axes):
+        for axis in (ax.xaxis, ax.yaxis):
+            boxes = [t.get_window_extent(r) for t in axis.get_ticklabels()
+                     if t.get_visible() and t.get_text()]
+            for a, b in zip(boxes, boxes[1:], strict=False):
+                if a.overlaps(b) and min(a.x1, b.x1) - max(a.x0, b.x0) > tol \
+                        and min(a.y1, b.y1) - max(a.y0, b.y0) > tol:
+                    problems.append(f"axes {k} ({ax.get_title()}): tick labels overlap on "
+                                    f"the {axis.axis_name} axis")
+                    break
+    return problems
+
+
+def save(fig, paths, dpi=150):
+    """Save ``fig`` to every path (suffix picks the format), atomically, then close it.
+
+    A :class:`FigureLayoutWarning` names every text of the figure that the canvas cuts
+    off or that overlaps another (see :func:`layout_problems`).
+    """
+    import warnings
+
+    for problem in layout_problems(fig):
+        warnings.warn(problem, FigureLayoutWarning, stacklevel=2)
+    for p in paths:
+        with atomic_path(p) as tmp:
+            fig.savefig(tmp, dpi=dpi, metadata=_METADATA.get(tmp.suffix, {}))
+    plt.close(fig)
+
+
+#: colour, line style and marker of each method's curves and lines
+METHOD_STYLE = {"printed": dict(color="tab:red", ls="--", marker="v"),
+                "derived": dict(color="tab:blue", ls="-", marker="o"),
+                "lifted": dict(color="tab:green", ls="-", marker="s"),
+                "polar": dict(color="tab:purple", ls="-", marker="D")}
+
+
+def present_variants(present):
+    """The variants among ``present``, in the order of :data:`modes.VARIANTS`."""
+    have = set(present)
+    return [v for v in VARIANTS if v in have]
+
+
+def rows_height(s, rows):
+    """Figure height for ``rows`` stacked panels: the style's height holds two."""
+    return s["height"] * max(1.0, rows / 2.0)
+
+
+def lower_ylim(*arrays):
+    """Lower y limit: 0, or below the lowest value when a rate is negative (unstable)."""
+    vals = np.concatenate([np.asarray(a, float).ravel() for a in arrays])
+    vals = vals[np.isfinite(vals)]
+    low = vals.min() if vals.size else 0.0
+    return 0.0 if low >= 0 else 1.08 * low
+
+
+def agent_colors(n):
+    """``n`` distinct colours, one per agent (tab10 up to ten agents, else viridis)."""
+    cmap = plt.get_cmap("tab10" if n <= 10 else "viridis")
+    return [cmap(i if n <= 10 else i / max(n - 1, 1)) for i in range(n)]
+
+
+def shared_legend(fig, n):
+    """One legend for all panels, below them, so that it never hides a curve.
+
+    Entries are gathered from every panel (a marker drawn in one panel only still gets
+    its entry), each label once.  ``n`` is the number of curves the caller labels (agents,
+    say): above 12 the legend would crowd the canvas and is left out.
+    """
+    if n <= 12:
+        seen = {}
+        for a in fig.axes:
+            for h, lab in zip(*a.get_legend_handles_labels(), strict=True):
+                seen.setdefault(lab, h)
+        fitting_legend(fig, list(seen.values()), list(seen), 3)
+
+
+def fitting_legend(fig, handles, labels, ncol):
+    """A legend below the panels in as many columns (at most ``ncol``) as the width holds."""
+    r = fig.canvas.get_renderer()
+    for k in range(min(ncol, len(labels)), 0, -1):
+        leg = fig.legend(handles, labels, ncol=k, fontsize="small", loc="outside lower center",
+                         frameon=False)
+        if k == 1 or leg.get_window_extent(r).width <= fig.bbox.width - 4:
+            return leg
+        leg.remove()
+
+
+def mark_uncertified(ax, x, alpha, method, color=None):
+    """Crosses on the axis where ``method`` certified nothing: a gap is never silent."""
+    miss = np.asarray(pd.isna(alpha))
+    if miss.any():
+        color = color or METHOD_STYLE.get(method, {}).get("color")
+        ax.plot(np.asarray(x, float)[miss], np.zeros(miss.sum()), ls="none", marker="x",
+                ms=4, color=color, clip_on=False, zorder=4,
+                label=f"{method}: not certified")
