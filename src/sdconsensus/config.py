@@ -31,7 +31,7 @@ class ConfigError(ValueError):
 def load_schema(path) -> dict:
     """Read a JSON schema written as YAML, with the defaults of the settings objects.
 
-    The keys that a settings object carries (:data:`sdconsensus.settings.SCHEMA_DEFAULTS`)
+    The keys that a settings object carries (:func:`sdconsensus.settings.schema_defaults`)
     take their defaults from its dataclass, the one place they are written; the schema
     file must not state them again.
     """
@@ -46,7 +46,35 @@ def load_schema(path) -> dict:
             raise ConfigError(f"schema {path}: '{'.'.join(keys)}' states a default; it comes "
                               "from sdconsensus.settings")
         node["default"] = copy.deepcopy(default)
+    _fill_enums(schema)
     return schema
+
+
+def enum_lists() -> dict:
+    """The lists a schema node names with ``x-enum``, from the modules that own them."""
+    from sdconsensus import families, modes
+    from sdconsensus.asynchronous import ASYNC_LAWS
+    from sdconsensus.asynchronous import VARIANTS as ASYNC_VARIANTS
+    from sdconsensus.settings import CertificationSettings
+    from sdconsensus.simulate import SAMPLING_LAWS
+
+    return {"variants": modes.VARIANTS, "methods": families.METHODS,
+            "valid_methods": families.VALID_METHODS, "backends": CertificationSettings.BACKENDS,
+            "sampling_laws": SAMPLING_LAWS, "async_laws": ASYNC_LAWS,
+            "async_variants": ASYNC_VARIANTS}
+
+
+def _fill_enums(node, lists=None):
+    """Give every node with ``x-enum: name`` the allowed values of that list."""
+    lists = enum_lists() if lists is None else lists
+    if isinstance(node, dict):
+        if "x-enum" in node:
+            node["enum"] = list(lists[node["x-enum"]])
+        for v in node.values():
+            _fill_enums(v, lists)
+    elif isinstance(node, list):
+        for v in node:
+            _fill_enums(v, lists)
 
 
 def _resolve(schema, root):

@@ -21,6 +21,7 @@ from scipy.linalg import expm
 
 from sdconsensus.graphs import weighted_adjacency
 from sdconsensus.modes import check_variant, mode_parameter, system_matrices
+from sdconsensus.settings import SimulationSettings
 
 SAMPLING_LAWS = ("uniform", "periodic")
 
@@ -133,7 +134,7 @@ def input_maps(A, s):
 
 
 def simulate(adj, kp: float, kd: float, variant: str, x0, v0, intervals,
-             dense: int = 20, store: str = "dense") -> Simulation:
+             dense: int = SimulationSettings.dense, store: str = "dense") -> Simulation:
     """Simulate the network exactly over the given sampling intervals.
 
     Parameters

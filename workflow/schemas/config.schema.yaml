@@ -66,7 +66,7 @@ properties:
     type: array
     minItems: 1
     uniqueItems: true
-    items: {enum: [full, position, self_sampled, self_sampled_position]}
+    items: {x-enum: variants}
     default: [full, position, self_sampled, self_sampled_position]
   methods:
     description: >
@@ -77,7 +77,7 @@ properties:
     type: array
     minItems: 1
     uniqueItems: true
-    items: {enum: [printed, derived, lifted, polar]}
+    items: {x-enum: methods}
     default: [printed, derived, lifted, polar]
   h_min:
     description: >
@@ -101,7 +101,7 @@ properties:
         x-domain: margin
       backend:
         description: clarabel (native, fast) or cvxpy (DPP model through cvxpy).
-        enum: [clarabel, cvxpy]
+        x-enum: backends
       lifted_cells:
         description: >
           Uniform grid points h = tau_bar k/lifted_cells at which the lifted certificate's
@@ -174,13 +174,13 @@ properties:
           type: array
           minItems: 1
           uniqueItems: true
-          items: {enum: [full, position, self_sampled, self_sampled_position]}
+          items: {x-enum: variants}
         methods:
           description: Methods of this sweep (default the top-level methods).
           type: array
           minItems: 1
           uniqueItems: true
-          items: {enum: [printed, derived, lifted, polar]}
+          items: {x-enum: methods}
         tol:
           description: Search tolerance on alpha (1/s) of this sweep (default certify.tol).
           type: number
@@ -220,7 +220,7 @@ properties:
         type: array
         minItems: 1
         uniqueItems: true
-        items: {enum: [printed, derived, lifted, polar]}
+        items: {x-enum: methods}
         default: [printed, derived, lifted]
       search_length:
         description: Longest burst sequence searched for the curves' bounds (0 off).
@@ -266,7 +266,7 @@ properties:
         properties:
           law:
             description: uniform on [low, high], or periodic at high.
-            enum: [uniform, periodic]
+            x-enum: sampling_laws
           low:
             description: Smallest interval (s), low <= high. Default tau_bar/10.
             type: number
@@ -331,7 +331,7 @@ properties:
         description: The paper's protocol variants (the asynchronous model has no self-sampled form).
         type: array
         uniqueItems: true
-        items: {enum: [full, position]}
+        items: {x-enum: async_variants}
         default: [full, position]
       kp:
         description: Proportional gain.
@@ -354,7 +354,7 @@ properties:
         type: array
         minItems: 1
         uniqueItems: true
-        items: {enum: [uniform, periodic, staggered, phases, mixed, fast]}
+        items: {x-enum: async_laws}
       runs:
         description: Seeded runs per law.
         type: integer
@@ -407,7 +407,7 @@ properties:
         description: Protocol variants to design for.
         type: array
         uniqueItems: true
-        items: {enum: [full, position, self_sampled, self_sampled_position]}
+        items: {x-enum: variants}
         default: [full, position]
       tau_bar:
         description: Maximal sampling interval (s).
@@ -418,7 +418,7 @@ properties:
         type: array
         minItems: 1
         uniqueItems: true
-        items: {enum: [derived, lifted, polar]}
+        items: {x-enum: valid_methods}
       kp_range:
         description: Search box of kp, [low, high] (log-spaced grid).
         type: array

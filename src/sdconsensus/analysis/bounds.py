@@ -340,7 +340,8 @@ def _interval_grid(tau_bar, h_min, count):
     return np.linspace(lo, tau_bar, count)
 
 
-def sequence_bound(A, Bd, tau_bar, max_len=3, n_grid=24, refine=True, fine=400,
+def sequence_bound(A, Bd, tau_bar, max_len=SearchSettings.sequence_length,
+                   n_grid=SearchSettings.sequence_grid, refine=True, fine=400,
                    h_min=0.0) -> SequenceBound:
     """Smallest exact rate over periodic sequences of 1..``max_len`` intervals.
 
@@ -383,7 +384,8 @@ def sequence_bound(A, Bd, tau_bar, max_len=3, n_grid=24, refine=True, fine=400,
     return best
 
 
-def burst_bound(A, Bd, tau_bar, h_min=0.0, max_len=8, starts=12, seed=0, intervals=64,
+def burst_bound(A, Bd, tau_bar, h_min=0.0, max_len=SearchSettings.search_length,
+                starts=SearchSettings.search_starts, seed=0, intervals=64,
                 burst_step=None, horizon=None) -> SequenceBound:
     """Smallest exact rate found over periodic sequences of long intervals and bursts.
 

@@ -23,7 +23,8 @@ log = logging.getLogger(__name__)
 DEFAULT_SOUNDNESS_TOL = BracketSettings.soundness_tol
 
 
-def network_max_alpha(family, lambdas, upper_bounds, tol=1e-4, on_mode=None, factors=None):
+def network_max_alpha(family, lambdas, upper_bounds, tol=CertificationSettings.tol, on_mode=None,
+                      factors=None):
     """Network rate (minimum over modes) without certifying every mode to the end.
 
     Modes are taken in order of increasing upper bound; once a network value

@@ -137,7 +137,7 @@ class _BestOf:
     def __init__(self, fams):
         self.fams = fams  # {method: family}
 
-    def max_alpha(self, c, tol=1e-4, alpha_max=None):
+    def max_alpha(self, c, tol=CertificationSettings.tol, alpha_max=None):
         best, best_method, solves, failures = None, None, 0, 0
         for name, fam in self.fams.items():
             res = fam.max_alpha(c, tol=tol, alpha_max=alpha_max)

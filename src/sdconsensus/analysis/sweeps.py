@@ -60,7 +60,8 @@ def resolve(sweep: dict, defaults: dict) -> dict:
     out = {}
     for key in SWEEP_KEYS:
         out[key] = list(sweep.get(key, defaults[key]))
-    out["tol"] = float(sweep.get("tol", defaults.get("certify", {}).get("tol", 1e-4)))
+    default_tol = defaults.get("certify", {}).get("tol", CertificationSettings.tol)
+    out["tol"] = float(sweep.get("tol", default_tol))
     return out
 
 

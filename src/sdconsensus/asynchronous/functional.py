@@ -33,6 +33,7 @@ from sdconsensus.engine import (
     max_alpha,
 )
 from sdconsensus.graphs import validate_adjacency, weighted_adjacency
+from sdconsensus.settings import AsyncSettings
 
 RELAXATIONS = ("separable", "vertices")
 #: a choice of checking method, not an input rule: up to this many agents
@@ -413,7 +414,7 @@ class AsyncLKF:
         return self.test(alpha, tau_bar).certificate
 
     # -- searches ---------------------------------------------------------------------
-    def max_alpha(self, tol=1e-3, alpha_max=None, tau_bar=None) -> ModeCertificate:
+    def max_alpha(self, tol=AsyncSettings.tol, alpha_max=None, tau_bar=None) -> ModeCertificate:
         """Largest certified α at ``τ̄`` (default: the constructor's), by
         :func:`sdconsensus.engine.max_alpha`; ``alpha`` is None if not even α = 0 is."""
         tau_bar = self.tau_bar if tau_bar is None else float(tau_bar)
@@ -450,7 +451,8 @@ def _block_diag(blocks):
     return out
 
 
-def certify_async(adj, kp: float, kd: float, variant: str, tau_bar: float, tol: float = 1e-3,
+def certify_async(adj, kp: float, kd: float, variant: str, tau_bar: float,
+                  tol: float = AsyncSettings.tol,
                   relaxation: str = "separable", **kw) -> ModeCertificate:
     """Largest certified asynchronous rate of a network (:meth:`AsyncLKF.max_alpha`).
 

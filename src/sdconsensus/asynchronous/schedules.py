@@ -16,6 +16,7 @@ from scipy.linalg import null_space
 
 from sdconsensus.asynchronous.simulator import broadcast_events, broadcast_vector
 from sdconsensus.graphs import weighted_adjacency
+from sdconsensus.settings import AsyncSettings
 from sdconsensus.simulate import input_maps, law_bounds
 
 ASYNC_LAWS = ("uniform", "periodic", "staggered", "phases", "mixed", "fast")
@@ -186,8 +187,8 @@ def periodic_schedule_rate(adj, kp: float, kd: float, variant: str, instants, pe
 
 
 def async_upper_bound(adj, kp: float, kd: float, variant: str, tau_bar: float,
-                      rng: np.random.Generator, starts: int = 4, grid: int = 8,
-                      sweeps: int = 2, fast: int = 8, key: str = "rate"):
+                      rng: np.random.Generator, starts: int = AsyncSettings.bound_starts,
+                      grid: int = 8, sweeps: int = 2, fast: int = 8, key: str = "rate"):
     """The slowest periodic asynchronous schedule a small search finds.
 
     Candidates of period τ̄: agent ``j`` broadcasts either once per period at a phase

@@ -25,11 +25,12 @@ import numpy as np
 from scipy import sparse
 
 from sdconsensus.graphs import weighted_adjacency
+from sdconsensus.modes import PAPER_VARIANTS
 from sdconsensus.simulate import input_maps
 
 #: the paper's two variants only: the self-sampled protocol (modes.SELF_SAMPLED_VARIANTS)
 #: has no asynchronous model here
-VARIANTS = ("full", "position")
+VARIANTS = PAPER_VARIANTS
 
 
 def check_async_variant(variant):

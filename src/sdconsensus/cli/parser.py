@@ -14,6 +14,7 @@ import numpy as np
 
 from sdconsensus import __version__, domains, families, graphs
 from sdconsensus.asynchronous import ASYNC_LAWS
+from sdconsensus.asynchronous import VARIANTS as ASYNC_VARIANTS
 from sdconsensus.domains import DomainError
 from sdconsensus.families import METHODS
 from sdconsensus.modes import VARIANTS
@@ -212,7 +213,7 @@ def _common_options(p, with_method):
                        help="search tolerance on α in 1/s (default 1e-4)")
         p.add_argument("--margin", type=_number("margin", "--margin"), default=CERT.margin,
                        metavar="X", help="strict-feasibility margin (default 1e-7)")
-        p.add_argument("--backend", choices=("clarabel", "cvxpy"), default=CERT.backend,
+        p.add_argument("--backend", choices=CERT.BACKENDS, default=CERT.backend,
                        help="Clarabel through its own API (default) or the cvxpy model")
         p.add_argument("--summary", action="store_true",
                        help="print the network rows only, not every mode")
@@ -339,7 +340,7 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--tau-bar", type=_number("tau_bar", "--tau-bar"), default=ASYNC.tau_bar,
                    metavar="S", help="largest broadcast interval of every agent in s "
                                      "(default 1)")
-    a.add_argument("--variant", choices=("full", "position"), default="position",
+    a.add_argument("--variant", choices=ASYNC_VARIANTS, default="position",
                    help="the paper's protocol: full or position (default position)")
     a.add_argument("--laws", type=_choices(ASYNC_LAWS), default=list(ASYNC_LAWS),
                    metavar="LIST", help="per-agent laws of the Monte Carlo runs: "

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from sdconsensus.engine.search import DEFAULT_MARGIN, ModeCertificate, Test, max_alpha
+from sdconsensus.settings import CertificationSettings
 
 
 class ConicFamily:
@@ -97,7 +98,7 @@ class ConicFamily:
                                                  1, int(r.failed), [(float(alpha), r.certificate)]))
         return res.certificate if res.alpha is not None and res.alpha >= alpha else None
 
-    def max_alpha(self, lam, tol=1e-4, alpha_max=None) -> ModeCertificate:
+    def max_alpha(self, lam, tol=CertificationSettings.tol, alpha_max=None) -> ModeCertificate:
         """Largest certified α of mode λ (a scalar, or a vertex list if supported)."""
         hi = self.cap(lam)
         if alpha_max is not None:

@@ -22,6 +22,7 @@ import numpy as np
 from sdconsensus.engine import backends
 from sdconsensus.engine.backends import DEFAULT_FALLBACK
 from sdconsensus.engine.layout import svec_index
+from sdconsensus.settings import CertificationSettings
 
 
 class AffineConicProgram:
@@ -63,7 +64,7 @@ class AffineConicProgram:
     def __init__(self, layout, blocks=None, n_params=0, normalisation=None, scales=None,
                  backend="clarabel", solver="CLARABEL", fallback=DEFAULT_FALLBACK, tol=1e-7,
                  affine=None):
-        if backend not in ("clarabel", "cvxpy"):
+        if backend not in CertificationSettings.BACKENDS:
             raise ValueError(f"backend must be 'clarabel' or 'cvxpy', got {backend!r}")
         self.layout = layout
         self.n_params = int(n_params)

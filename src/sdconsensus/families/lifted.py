@@ -27,6 +27,7 @@ import dataclasses
 import numpy as np
 from scipy.linalg import expm
 
+from sdconsensus import domains
 from sdconsensus.engine import (
     DEFAULT_FALLBACK,
     DEFAULT_MARGIN,
@@ -272,8 +273,7 @@ class LiftedFamily(ConicFamily):
         self.B = np.asarray(B, float)
         self.tau_bar = float(tau_bar)
         self.verify_tol = float(verify_tol)
-        if not 0 <= h_min < tau_bar:
-            raise ValueError(f"h_min must be in [0, tau_bar), got {h_min!r}")
+        domains.check_h_min(h_min, tau_bar)
         self.h_min = float(h_min)
         m = self.m = self.A.shape[0]
         self.h = search_grid(self.tau_bar, cells)

@@ -23,6 +23,7 @@ import dataclasses
 
 import numpy as np
 
+from sdconsensus import domains
 from sdconsensus.engine import (
     DEFAULT_FALLBACK,
     DEFAULT_MARGIN,
@@ -72,8 +73,7 @@ class PolarFamily(ConicFamily):
                              f"got {self.A.shape[0]}x{self.A.shape[0]}")
         if not tau_bar > 0:
             raise ValueError(f"tau_bar must be > 0, got {tau_bar!r}")
-        if not 0 <= h_min < tau_bar:
-            raise ValueError(f"h_min must be in [0, tau_bar), got {h_min!r}")
+        domains.check_h_min(h_min, tau_bar)
         self.tau_bar, self.order, self.h_min = float(tau_bar), int(order), float(h_min)
         self.cells, self.verify_tol = int(cells), float(verify_tol)
         self.backend, self.solver, self.fallback = backend, solver, fallback

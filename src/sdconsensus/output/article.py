@@ -30,6 +30,7 @@ from sdconsensus.output.latex import (
     variant_name,
 )
 from sdconsensus.paper_facts import paper_facts
+from sdconsensus.settings import CertificationSettings
 
 #: claim id -> macro tag (letters only: TeX control words)
 CLAIM_TAGS = {"alpha_full": "AlphaFull", "alpha_position": "AlphaPosition",
@@ -64,7 +65,7 @@ def macros(certs, modes, decay, consensus, eigenvalues, brackets=None, claims=No
     :func:`sdconsensus.analysis.decay.periodic_fit_modes` for the full protocol.
     """
     settings = settings or {}
-    d = digits_for(settings.get("tol", 1e-4))
+    d = digits_for(settings.get("tol", CertificationSettings.tol))
     consensus = _original(consensus)
 
     def f(x):
@@ -248,7 +249,7 @@ def _yes_no(v):
 
 def report_tables(certs, modes, consensus, claims, settings=None) -> dict:
     """The article's LaTeX tables, ``{name: tabular source}``."""
-    d = digits_for((settings or {}).get("tol", 1e-4))
+    d = digits_for((settings or {}).get("tol", CertificationSettings.tol))
 
     def rate(x):
         return tex_fixed(x, d)

@@ -19,6 +19,7 @@ import pandas as pd
 
 from sdconsensus.analysis.claims import paper_example
 from sdconsensus.families import METHODS
+from sdconsensus.modes import SELF_SAMPLED_VARIANTS
 from sdconsensus.output.latex import (
     digits_for,
     is_missing,
@@ -28,6 +29,7 @@ from sdconsensus.output.latex import (
     tex_table,
     variant_name,
 )
+from sdconsensus.settings import AsyncSettings, CertificationSettings
 
 
 class TexTemplate(string.Template):
@@ -80,7 +82,7 @@ def extensions_text(tables_by_name, figures=(), settings=None) -> str:
     tables where the config computed them, ``figures`` the names of the figures there are.
     Generated, numbers included, because which extensions ran depends on the config.
     """
-    d = digits_for((settings or {}).get("tol", 1e-4))
+    d = digits_for((settings or {}).get("tol", CertificationSettings.tol))
     figures = set(figures)
     parts = []
     prot = tables_by_name.get("protocols")
@@ -89,7 +91,7 @@ def extensions_text(tables_by_name, figures=(), settings=None) -> str:
     asy = tables_by_name.get("asynchronous")
     if asy is not None and len(asy):
         parts.append(_async_text(asy, figures, digits_for((settings or {}).get(
-            "async_tol", 1e-3))))
+            "async_tol", AsyncSettings.tol))))
     des = tables_by_name.get("design")
     if des is not None and len(des):
         parts.append(_design_text(des, figures, digits_for((settings or {}).get(
@@ -177,7 +179,7 @@ def _self_sampled_text(prot, figures, d):
     out = "\n".join(text) + "\n\n"
     out += table_float(tab, fragment("self_sampled", "table_caption"), "tab:protocols")
     out += figure_float("protocols", fragment("self_sampled", "figure_protocols"), figures)
-    for v in ("self_sampled", "self_sampled_position"):
+    for v in SELF_SAMPLED_VARIANTS:
         out += figure_float(f"states_{v}_paper", fragment("self_sampled", "figure_states",
                                                           protocol=variant_name(v)),
                             figures, "0.7")

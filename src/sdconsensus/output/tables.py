@@ -48,7 +48,7 @@ def protocol_comparison(certs: pd.DataFrame) -> pd.DataFrame:
     or its bound is not positive).
     """
     from sdconsensus.families import METHODS, is_valid
-    from sdconsensus.modes import SELF_SAMPLED_VARIANTS, variant_label
+    from sdconsensus.modes import SELF_SAMPLED_VARIANTS, VARIANTS, variant_label
 
     keys = ["graph", "kp", "kd", "tau_bar", "variant"]
     rows = []
@@ -88,7 +88,7 @@ def protocol_comparison(certs: pd.DataFrame) -> pd.DataFrame:
                 ref = r["upper_bound"] / m["upper_bound"].iloc[0]
         ratio.append(ref)
     df["bound_vs_paper"] = ratio
-    order = {v: i for i, v in enumerate(("full", "position") + SELF_SAMPLED_VARIANTS)}
+    order = {v: i for i, v in enumerate(VARIANTS)}
     df = df.assign(_v=df["variant"].map(order))
     return (df.sort_values(["graph", "kp", "kd", "tau_bar", "_v"], kind="mergesort")
             .drop(columns="_v").reset_index(drop=True))
