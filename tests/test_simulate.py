@@ -1,9 +1,13 @@
+"""The exact synchronous simulation (sdconsensus.simulate): against solve_ivp, the modes
+evolving by their interval maps, consensus reached, admissible seeded sampling, sparse and
+final-only runs equal to dense ones, and the self-sampled protocol's agent equations."""
 import numpy as np
 import pytest
+from helpers import agents_ivp as _agents_ivp
 from scipy.integrate import solve_ivp
 
 from sdconsensus import graphs
-from sdconsensus.modes import interval_map, system_matrices
+from sdconsensus.modes import SELF_SAMPLED_VARIANTS, interval_map, system_matrices
 from sdconsensus.simulate import (
     disagreement,
     initial_conditions,
@@ -11,6 +15,8 @@ from sdconsensus.simulate import (
     simulate,
     simulation_rng,
 )
+
+KP, KD = 1.0, 2.0
 
 
 def _network_ivp(adj, kp, kd, variant, x0, v0, intervals):
@@ -103,3 +109,44 @@ def test_sparse_adjacency_gives_same_result(rng):
     a = simulate(adj, 1.0, 2.0, "full", x0, v0, h, dense=1)
     b = simulate(sparse.csr_matrix(adj), 1.0, 2.0, "full", x0, v0, h, dense=1)
     np.testing.assert_allclose(a.x, b.x, atol=1e-13)
+
+
+@pytest.mark.parametrize("variant", SELF_SAMPLED_VARIANTS)
+def test_network_simulation_matches_the_agent_equations(rng, variant):
+    adj = graphs.from_spec("paper").adjacency
+    x0, v0 = initial_conditions(rng, 6)
+    h = sampling_intervals(rng, 1.0, 6.0)
+    sim = simulate(adj, KP, KD, variant, x0, v0, h, dense=4)
+    xe, ve = _agents_ivp(adj, KP, KD, variant, x0, v0, h)
+    np.testing.assert_allclose(sim.x[-1], xe, atol=1e-8)
+    np.testing.assert_allclose(sim.v[-1], ve, atol=1e-8)
+    # the paper's protocol on the same run differs: the own state enters differently
+    other = simulate(adj, KP, KD, "full" if variant == "self_sampled" else "position",
+                     x0, v0, h, dense=1)
+    assert np.abs(other.x[-1] - xe).max() > 1e-3
+    final = simulate(adj, KP, KD, variant, x0, v0, h, store="final")
+    np.testing.assert_allclose(final.x[-1], xe, atol=1e-8)
+
+
+def test_the_weighted_average_follows_the_self_sampled_consensus_mode(rng):
+    """The closed form of the self-sampled consensus mode (tests/test_modes.py):
+    μ(h) = h, β(h) = 1."""
+    # the π-weighted average of the simulation follows it
+    adj = graphs.from_spec("paper").adjacency
+    pi = graphs.spectrum(adj).pi
+    x0, v0 = initial_conditions(rng, 6)
+    iv = sampling_intervals(rng, 1.0, 5.0)
+    sim = simulate(adj, KP, KD, "self_sampled", x0, v0, iv, dense=1)
+    assert sim.v[-1] @ pi == pytest.approx(v0 @ pi, abs=1e-9)
+    assert sim.x[-1] @ pi == pytest.approx(x0 @ pi + 5.0 * (v0 @ pi), abs=1e-8)
+
+
+def test_final_only_simulation_matches_dense(rng):
+    adj = graphs.sparse_from_spec("watts_strogatz:300:6:0.1:1")
+    x0, v0 = initial_conditions(rng, 300)
+    h = sampling_intervals(rng, 1.0, 30.0)
+    full = simulate(adj, 1.0, 2.0, "full", x0, v0, h, dense=1)
+    final = simulate(adj, 1.0, 2.0, "full", x0, v0, h, store="final")
+    np.testing.assert_allclose(final.x[-1], full.x[-1], atol=1e-12)
+    np.testing.assert_allclose(final.v[-1], full.v[-1], atol=1e-12)
+    assert final.x.shape == (2, 300)

@@ -1,7 +1,7 @@
 # Software environment of every rule, for `snakemake --sdm conda` (see README, "Conda").
 # Pinned to requirements.lock: the runtime packages only (no test or lint tools), made with
 #   uv pip compile pyproject.toml --python-version 3.11 -c requirements.lock --no-header --no-annotate
-# and kept equal to the lock by tests/test_environment.py. The package itself is not
+# and kept equal to the lock by tests/workflow/test_environment.py. The package itself is not
 # installed here: the workflow puts the checkout's src/ on PYTHONPATH when it uses conda.
 channels:
   - conda-forge

@@ -1,0 +1,211 @@
+"""Exact upper bounds (sdconsensus.analysis.bounds): rates of constant, periodic and burst
+sampling sequences against iterated maps, the sequences' text form, the minimum interval,
+tiny intervals, and the constant-sampling limit of a benchmark from the literature."""
+import numpy as np
+import pytest
+from helpers import BENCH_A, BENCH_BD, PUBLISHED
+
+from sdconsensus.analysis import bounds
+from sdconsensus.analysis.bounds import constant_sampling_bound, continuous_rate, periodic_rate
+from sdconsensus.modes import system_matrices
+from sdconsensus.settings import SearchSettings
+
+LAM2 = 0.6234898018587336
+
+
+def _simulated_rate(A, Bd, h, steps=20000):
+    """Decay rate of ‖y_k‖ under constant sampling, from iterating the sampled map."""
+    from scipy.linalg import expm
+
+    m = A.shape[0]
+    M = np.zeros((2 * m, 2 * m))
+    M[:m, :m], M[:m, m:] = A, Bd
+    E = expm(M * h)
+    Phi = E[:m, :m] + E[:m, m:]
+    y = np.ones(m)
+    logs = []
+    for _ in range(steps):
+        y = Phi @ y
+        n = np.linalg.norm(y)
+        logs.append(np.log(n))
+        y /= n
+    # growth over the second half only: the transient (and, for a repeated
+    # eigenvalue, the polynomial factor) fades as steps grow
+    return -np.sum(logs[steps // 2:]) / ((steps - steps // 2) * h)
+
+
+@pytest.mark.parametrize("lam", [0.62, -0.9, 0.3])
+@pytest.mark.parametrize("h", [0.3, 1.0])
+def test_periodic_rate_matches_iteration(lam, h):
+    A, B = system_matrices(1.0, 2.0, "full")
+    assert periodic_rate(A, lam * B, h) == pytest.approx(_simulated_rate(A, lam * B, h), abs=1e-3)
+
+
+def test_small_h_tends_to_continuous_limit():
+    A, B = system_matrices(1.0, 3.0, "position")
+    Bd = 0.5 * B
+    assert periodic_rate(A, Bd, 1e-5) == pytest.approx(continuous_rate(A, Bd), rel=1e-4)
+
+
+def test_bound_is_minimum_over_dense_grid():
+    A, B = system_matrices(1.0, 2.0, "full")
+    Bd = 0.6234898 * B
+    b = constant_sampling_bound(A, Bd, 1.0)
+    dense = periodic_rate(A, Bd, np.linspace(1e-3, 1.0, 5000))
+    assert b.upper_bound <= dense.min() + 1e-12
+    assert 0 < b.h <= 1.0
+    assert periodic_rate(A, Bd, b.h) == pytest.approx(b.upper_bound, abs=1e-12)
+    # the paper's example: the worst constant interval is h = τ̄ for λ_2
+    assert b.h == pytest.approx(1.0)
+    assert b.upper_bound == pytest.approx(0.33697, abs=1e-4)
+
+
+def test_unstable_mode_gives_negative_bound():
+    A, B = system_matrices(1.0, 0.2, "position")
+    b = constant_sampling_bound(A, -1.0 * B, 3.0)
+    assert b.upper_bound < 0
+
+
+def test_sequence_rate_matches_iteration():
+    from sdconsensus.analysis.bounds import sequence_rate
+    from sdconsensus.modes import interval_map
+
+    A, B = system_matrices(1.0, 2.0, "full")
+    Bd = -0.5 * B
+    seq = (1.0, 0.17)
+    y = np.array([1.0, 0.5])
+    logs = []
+    for k in range(4000):
+        y = interval_map(A, Bd, seq[k % 2]) @ y
+        if k % 2:
+            n = np.linalg.norm(y)
+            logs.append(np.log(n))
+            y /= n
+    measured = -np.sum(logs[1000:]) / (len(logs[1000:]) * sum(seq))
+    assert sequence_rate(A, Bd, seq) == pytest.approx(measured, abs=1e-3)
+
+
+def test_sequence_bound_sharpens_constant_sampling():
+    from sdconsensus.analysis.bounds import sequence_bound
+
+    A, B = system_matrices(1.0, 2.0, "full")
+    for lam in (0.62, -0.5, -0.9):
+        s = sequence_bound(A, lam * B, 1.0)
+        c = constant_sampling_bound(A, lam * B, 1.0)
+        # the same constant interval, two evaluations (eigenvalues of Φ and of Φ − I)
+        assert s.upper_bound <= c.upper_bound + 1e-12
+        assert all(0 < h <= 1.0 for h in s.sequence)
+    s = sequence_bound(A, -0.5 * B, 1.0)
+    const = constant_sampling_bound(A, -0.5 * B, 1.0).upper_bound
+    assert len(s.sequence) == 2 and s.upper_bound < const - 1e-5
+
+
+def test_no_sound_certificate_beats_the_worst_sequence():
+    """Adversarial check: simulate the worst sequence found and measure its decay."""
+    from sdconsensus import families
+    from sdconsensus.analysis.bounds import sequence_bound
+    from sdconsensus.graphs import from_spec, spectrum
+    from sdconsensus.modes import interval_map
+
+    lams = spectrum(from_spec("paper").adjacency).eigenvalues[1:]
+    for variant in ("full", "position"):
+        A, B = system_matrices(1.0, 2.0, variant)
+        for lam in (lams[0], lams[3]):
+            seq = sequence_bound(A, lam * B, 1.0).sequence
+            y = np.array([1.0, 1.0])
+            logs = []
+            for k in range(3000 * len(seq)):
+                y = interval_map(A, lam * B, seq[k % len(seq)]) @ y
+                if k % len(seq) == len(seq) - 1:
+                    n = np.linalg.norm(y)
+                    logs.append(np.log(n))
+                    y /= n
+            measured = -np.sum(logs[1500:]) / (len(logs[1500:]) * sum(seq))
+            derived = families.make("derived", A, B, 1.0).max_alpha(lam).alpha
+            lifted = families.make("lifted", A, B, 1.0).max_alpha(lam).alpha
+            assert derived <= measured + 1e-3 and lifted <= measured + 1e-3
+            if lam == lams[0]:
+                printed = families.make("printed", A, B, 1.0).max_alpha(lam).alpha
+                assert printed > measured + 1e-2  # the printed reading is beaten
+
+
+def test_burst_sequence_is_slower_than_any_periodic_one_and_its_rate_is_exact():
+    """The full protocol's λ₂: τ̄-long intervals with a burst of short ones beat τ̄ alone."""
+    from sdconsensus.analysis import bounds
+    from sdconsensus.graphs import from_spec, spectrum
+
+    lam = spectrum(from_spec("paper").adjacency).eigenvalues[1]
+    A, B = system_matrices(1.0, 2.0, "full")
+    Bd = lam * B
+    b = bounds.mode_upper_bound(A, Bd, 1.0, SearchSettings())
+    periodic = bounds.sequence_bound(A, Bd, 1.0).upper_bound
+    assert b["upper_bound"] < periodic - 0.03  # 0.2961 against 0.3370
+    seq = bounds.parse_sequence(b["worst_sequence"])
+    assert np.all((seq > 0) & (seq <= 1.0)) and seq.size > 100
+    # the stored text is the sequence: its rate, measured by iterating the maps, is the bound
+    maps = {h: bounds.interval_map(A, Bd, h) for h in np.unique(seq)}
+    y, logs = np.array([1.0, 1.0]), []
+    for _ in range(400):
+        for h in seq:
+            y = maps[h] @ y
+        n = np.linalg.norm(y)
+        logs.append(np.log(n))
+        y /= n
+    measured = -np.sum(logs[200:]) / (200 * seq.sum())
+    assert measured == pytest.approx(b["upper_bound"], abs=1e-6)
+
+
+def test_sequence_text_round_trip():
+    from sdconsensus.analysis import bounds
+
+    runs = ((1.0, 3), (0.001, 2941), (0.21875, 1), (1.0, 2))
+    text = bounds.format_sequence(runs)
+    assert text == "1*3;0.001*2941;0.21875;1*2"
+    assert bounds.parse_runs(text) == runs
+    assert bounds.parse_sequence(text).size == 2947
+    assert bounds.format_sequence([0.5, 0.5, 1.0]) == "0.5*2;1"
+
+
+def test_minimum_interval_restricts_every_bound():
+    from sdconsensus.analysis import bounds
+
+    A, B = system_matrices(1.0, 2.0, "full")
+    Bd = 0.6234898 * B
+    for h_min in (0.05, 0.3):
+        b = bounds.mode_upper_bound(A, Bd, 1.0, SearchSettings(h_min=h_min))
+        seq = bounds.parse_sequence(b["worst_sequence"])
+        assert seq.min() >= h_min - 1e-12 and seq.max() <= 1.0
+        assert bounds.constant_sampling_bound(A, Bd, 1.0, h_min=h_min).h >= h_min
+    free = bounds.mode_upper_bound(A, Bd, 1.0, SearchSettings())["upper_bound"]
+    held = bounds.mode_upper_bound(A, Bd, 1.0, SearchSettings(h_min=0.3))
+    assert held["upper_bound"] >= free - 1e-9  # fewer admissible sequences: a larger bound
+
+
+def test_rate_of_very_short_intervals_is_accurate():
+    """−ln ρ(Φ(h))/h from Φ − I = Γ(h)A_cl: no round-off at h ≪ 1e-9."""
+    A, B = system_matrices(1.0, 2.0, "full")
+    Bd = 0.6234898 * B
+    ct = continuous_rate(A, Bd)
+    for h in (1e-30, 1e-12, 1e-9):
+        assert periodic_rate(A, Bd, h) == pytest.approx(ct, rel=1e-6)
+    assert constant_sampling_bound(A, Bd, 1e-9).upper_bound == pytest.approx(
+        periodic_rate(A, Bd, 1e-9), rel=1e-9)
+
+
+@pytest.mark.parametrize("tau", [1e-9, 1e-12, 1e-30])
+def test_the_bound_keeps_its_digits_at_tiny_intervals(tau):
+    A, B = system_matrices(1.0, 2.0, "full")
+    # as h -> 0 the sampled-data rate tends to that of the continuous closed loop
+    cont = bounds.continuous_rate(A, LAM2 * B)
+    b = bounds.constant_sampling_bound(A, LAM2 * B, tau)
+    assert b.upper_bound == pytest.approx(cont, rel=1e-6)
+
+
+def test_benchmark_constant_sampling_limit():
+    """Constant sampling of the benchmark (tests/helpers.py) is stable up to h = 1.729."""
+    A, BD = BENCH_A, BENCH_BD
+    b = bounds.max_tau_bar_bound(A, BD, 0.0)
+    assert b.upper_bound == pytest.approx(PUBLISHED["constant sampling"], abs=1e-3)
+    # just below the limit Φ(h) is Schur, just above it is not
+    assert bounds.periodic_rate(A, BD, b.upper_bound - 1e-4) > 0 > bounds.periodic_rate(
+        A, BD, b.upper_bound + 1e-4)

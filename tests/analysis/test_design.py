@@ -1,0 +1,193 @@
+"""Gain design (sdconsensus.analysis.design) on the paper's example: τ̄ = 1 s, variant full;
+and the design table's row, which flags an optimum at the edge of the search box.
+
+The reference values are computed here, independently of the design module's own
+evaluator (families.make + certify.network_max_alpha + bounds.mode_upper_bound), at a
+coarse tolerance so that the file runs in well under a minute on one core.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from sdconsensus import families, graphs, modes
+from sdconsensus.analysis import bounds, design
+from sdconsensus.analysis import mode_tables as certify
+from sdconsensus.analysis.network_rate import network_rate
+from sdconsensus.settings import CertificationSettings, DesignSettings, SearchSettings
+
+TOL = 1e-3
+TAU = 1.0
+VARIANT = "full"
+BOX = (0.1, 10.0)
+LAMS = graphs.spectrum(graphs.from_spec("paper").adjacency).eigenvalues
+
+
+def _modes():
+    lams, _ = modes.distinct_modes(LAMS)
+    return lams, np.array([modes.mode_parameter(VARIANT, lam) for lam in lams])
+
+
+def _reference_rate(kp, kd, method="derived", tol=TOL):
+    """Network rate straight from the library's certification functions."""
+    lams, cs = _modes()
+    A, B = modes.system_matrices(kp, kd, VARIANT)
+    fam = families.make(method, A, B, TAU)
+    ub = [bounds.constant_sampling_bound(A, c * B, TAU).upper_bound for c in cs]
+    alpha, _ = certify.network_max_alpha(fam, cs, ub, tol=tol)
+    return alpha
+
+
+def _reference_bound(kp, kd):
+    lams, cs = _modes()
+    A, B = modes.system_matrices(kp, kd, VARIANT)
+    return min(bounds.mode_upper_bound(A, c * B, TAU, SearchSettings())["upper_bound"]
+               for c in cs)
+
+
+@pytest.fixture(scope="module")
+def lines():
+    return []
+
+
+@pytest.fixture(scope="module")
+def result(lines):
+    return design.design_gains("paper", VARIANT,
+                               DesignSettings(tau_bar=TAU, methods="derived", kp_range=BOX,
+                                              kd_range=BOX, grid=9),
+                               CertificationSettings(tol=TOL), progress=lines.append)
+
+
+@pytest.fixture(scope="module")
+def dense():
+    """The certified rate on a 17 × 17 log grid over the same box (NaN: not certified)."""
+    kps = kds = np.geomspace(*BOX, 17)
+    out = np.full((17, 17), np.nan)
+    for i, kp in enumerate(kps):
+        for j, kd in enumerate(kds):
+            a = _reference_rate(float(kp), float(kd))
+            if a is not None:
+                out[i, j] = a
+    return out
+
+
+def test_refined_optimum_beats_the_dense_grid(result, dense):
+    assert result.alpha is not None and result.method == "derived"
+    assert np.isfinite(dense).any()
+    assert result.alpha >= np.nanmax(dense) - TOL
+    assert BOX[0] <= result.kp <= BOX[1] and BOX[0] <= result.kd <= BOX[1]
+    # the paper's gains are far from optimal for the derived LMI at τ̄ = 1
+    assert result.speedup == pytest.approx(result.alpha / result.compare.alpha)
+    assert result.speedup > 1.3
+
+
+def test_landscape_is_the_coarse_grid_of_the_dense_one(result, dense):
+    np.testing.assert_allclose(result.kp_grid, np.geomspace(*BOX, 9), rtol=1e-12)
+    np.testing.assert_allclose(result.kd_grid, np.geomspace(*BOX, 9), rtol=1e-12)
+    coarse = dense[::2, ::2]  # the 9-point log grid is every second point of the 17-point one
+    assert result.landscape.shape == (9, 9)
+    np.testing.assert_array_equal(np.isnan(result.landscape), np.isnan(coarse))
+    np.testing.assert_allclose(result.landscape, coarse, atol=TOL, equal_nan=True)
+    # the refinement starts from the best grid point and only goes up
+    assert result.path[0][2] == pytest.approx(np.nanmax(result.landscape))
+    assert all(b[2] > a[2] for a, b in zip(result.path, result.path[1:], strict=False))
+    assert result.path[-1] == (result.kp, result.kd, result.alpha)
+
+
+def test_returned_certificate_rechecks(result):
+    again = _reference_rate(result.kp, result.kd)
+    assert again == pytest.approx(result.alpha, abs=TOL)
+    ub = _reference_bound(result.kp, result.kd)
+    assert result.upper_bound.upper_bound == pytest.approx(ub, abs=1e-12)
+    assert result.alpha <= ub + certify.DEFAULT_SOUNDNESS_TOL
+    assert result.consistent is True
+    lams, _ = _modes()
+    assert result.binding_lambda in lams and result.upper_bound.binding_lambda in lams
+    assert result.solver_failures == 0
+
+
+def test_comparison_gains_reproduced(result):
+    c = result.compare
+    assert (c.kp, c.kd) == (1.0, 2.0)
+    assert c.alpha == pytest.approx(0.1418, abs=1.5 * TOL)
+    assert result.compare_bound.upper_bound == pytest.approx(_reference_bound(1.0, 2.0),
+                                                             abs=1e-12)
+    assert c.alpha <= result.compare_bound.upper_bound
+    # at the pipeline's tolerance: the derived network rate of the paper's example
+    fine = network_rate("paper", 1.0, 2.0, TAU, VARIANT, "derived",
+                        CertificationSettings(tol=1e-4))
+    assert fine.alpha == pytest.approx(0.1418, abs=1e-4)
+    assert fine.binding_lambda == pytest.approx(LAMS[1])
+    assert fine.binding_method == "derived"
+
+
+def test_accounting_and_progress(result, lines):
+    assert result.n_evaluations > 81  # the grid, the refinement and the comparison
+    assert result.n_solves >= result.n_evaluations
+    assert result.refine_runs >= 2  # one run and at least one confirming restart
+    assert sum(line.startswith("grid row") for line in lines) == 9
+    assert sum(line.startswith("refine") for line in lines) == result.refine_runs
+    assert all(isinstance(line, str) and "\n" not in line for line in lines)
+    d = result.to_dict()
+    json.dumps(d, allow_nan=False)
+    assert d["landscape"][-1][-1] is None  # kp = kd = 10 is not certified at τ̄ = 1
+    assert d["alpha"] == result.alpha and d["methods"] == ["derived"]
+
+
+def test_deterministic_and_graph_forms():
+    kw = (DesignSettings(tau_bar=TAU, methods="derived", grid=3, max_evaluations=12,
+                         compare=None), CertificationSettings(tol=TOL), SearchSettings(n_grid=50))
+    a = design.design_gains("paper", VARIANT, *kw)
+    b = design.design_gains(LAMS, VARIANT, *kw)
+    assert (a.kp, a.kd, a.alpha, a.n_solves) == (b.kp, b.kd, b.alpha, b.n_solves)
+    np.testing.assert_array_equal(a.landscape, b.landscape)
+    assert a.graph == "paper" and b.graph is None and a.compare is None and a.speedup is None
+    assert a.n_evaluations <= 9 + 12
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(methods="printed"), "methods: 'printed' has no proof"),
+    (dict(methods="nonsense"), "methods: 'nonsense' is not a method"),
+    (dict(methods=()), "methods: empty"),
+    (dict(tau_bar=-1.0), "tau_bar"),
+    (dict(tol=0.5), "tol"),
+    (dict(variant="bogus"), "variant"),
+    (dict(kp_range=(5.0, 1.0)), "kp_range: low end 5 is not below high end 1"),
+    (dict(kd_range=(0.0, 1.0)), "kd_range low end"),
+    (dict(kp_range=(1.0, 1e5)), "kp_range high end"),
+    (dict(kp_range=3.0), "kp_range"),
+    (dict(grid=1), "grid"),
+    (dict(grid=(9, 2.5)), "grid"),
+    (dict(compare=(1.0, -2.0)), "compare kd"),
+    (dict(min_step=0.0), "min_step"),
+    (dict(starts=0), "starts"),
+    (dict(max_evaluations=-1), "max_evaluations"),
+    (dict(progress="loud"), "progress"),
+    (dict(search=3), "search: 3 is not a SearchSettings"),
+    (dict(h_min=2.0), "h_min"),
+    (dict(graph=[0.5, 0.2]), "graph: the largest eigenvalue"),
+    (dict(graph=[1.0, 2.0]), "graph eigenvalue"),
+    (dict(graph="no-such-graph"), "no-such-graph"),
+])
+def test_bad_inputs_are_refused_in_one_line(kwargs, match):
+    """Each setting is refused where it is made (its settings object) or used (the call)."""
+    args = dict(graph="paper", tau_bar=TAU, variant=VARIANT, methods="derived")
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match) as info:
+        cert = {k: args.pop(k) for k in ("tol", "h_min") if k in args}
+        call = {k: args.pop(k) for k in ("graph", "variant", "progress", "search") if k in args}
+        design.design_gains(call.pop("graph"), call.pop("variant"), DesignSettings(**args),
+                            CertificationSettings(**cert), **call)
+    assert "\n" not in str(info.value)
+
+
+def test_design_table_row_flags_the_box_edge():
+    rec = dict(variant="full", tau_bar=1.0, methods=["derived"], kp=9.99645, kd=6.0,
+               alpha=0.39, method="derived", binding_lambda=0.6, upper_bound=None,
+               consistent=True, compare=None, compare_bound=None, speedup=None,
+               n_evaluations=10, solver_failures=0, kp_grid=[0.1, 1.0, 10.0],
+               kd_grid=[0.1, 1.0, 10.0], graph="paper")
+    assert design.table_row(rec)["at_box_edge"] is True
+    assert design.table_row(dict(rec, kp=3.0))["at_box_edge"] is False
+    assert design.table_row(dict(rec, kp=None))["at_box_edge"] is None

@@ -1,0 +1,67 @@
+"""Curves (sdconsensus.analysis.scans): certified α against λ and against τ̄, and the exact
+bounds along both, against the per-mode tables and bounds computed independently."""
+
+import numpy as np
+import pytest
+
+from sdconsensus import graphs
+from sdconsensus.analysis import bounds, scans
+from sdconsensus.analysis import mode_tables as certify
+from sdconsensus.modes import system_matrices
+from sdconsensus.settings import CertificationSettings, SearchSettings
+
+CERT = CertificationSettings(tol=1e-3)
+#: constant sampling and short periodic sequences only: the curves are compared with the
+#: bounds of the same search, whatever its length
+SEARCH = SearchSettings(n_grid=50, sequence_length=1, search_length=0)
+EIG = graphs.spectrum(graphs.from_spec("paper").adjacency).eigenvalues
+
+
+def test_lambda_grid():
+    np.testing.assert_allclose(scans.lambda_grid(3), [-1.0, -0.025, 0.95])
+    grid = scans.lambda_grid(81)
+    assert grid.size == 81 and grid[0] == -1.0 and grid[-1] == 0.95
+    assert np.all(np.diff(grid) > 0)
+
+
+@pytest.mark.parametrize("variant", ["full", "self_sampled_position"])
+def test_lambda_curve_at_the_papers_lambda2_is_its_mode_table(variant):
+    lam2 = 0.6235
+    row = scans.lambda_curve(1.0, 2.0, 1.0, variant, "derived", [lam2], CERT)[0]
+    assert (row["variant"], row["method"], row["lambda"]) == (variant, "derived", lam2)
+    # the paper's graph: λ₂ = 0.6234898...; its mode's certificate in the network table
+    table = certify.certify_modes_table("paper", EIG, [1.0], [2.0], [1.0], variant, "derived",
+                                        CERT)
+    mode = next(r for r in table if r["lambda"] == pytest.approx(lam2, abs=1e-4))
+    assert row["alpha"] == pytest.approx(mode["alpha"], abs=CERT.tol)
+    assert row["solver_failures"] == 0
+
+
+def test_tau_curve_is_the_network_minimum_at_each_tau_bar():
+    rows = scans.tau_curve(EIG, 1.0, 2.0, [1.0, 0.5], "position", "derived", CERT, n_grid=50)
+    assert [r["tau_bar"] for r in rows] == [0.5, 1.0]  # sorted
+    for r in rows:
+        table = certify.certify_modes_table("paper", EIG, [1.0], [2.0], [r["tau_bar"]],
+                                            "position", "derived", CERT)
+        lowest = min(table, key=lambda m: m["alpha"])
+        assert r["alpha"] == pytest.approx(lowest["alpha"], abs=CERT.tol)
+        assert r["binding_lambda"] == pytest.approx(lowest["lambda"])
+    assert rows[0]["alpha"] > rows[1]["alpha"]
+
+
+def test_bounds_along_lambda_and_tau_bar():
+    A, B = system_matrices(1.0, 2.0, "full")
+    rows = scans.lambda_bounds(1.0, 2.0, 1.0, "full", [0.6, -0.9, 0.0], SEARCH)
+    assert [r["lambda"] for r in rows] == [-0.9, 0.0, 0.6]
+    for r in rows:
+        b = bounds.mode_upper_bound(A, r["lambda"] * B, 1.0, SEARCH)
+        assert (r["upper_bound"], r["worst_sequence"]) == (b["upper_bound"],
+                                                          b["worst_sequence"])
+        assert r["constant_bound"] == b["constant_bound"]
+    taus = scans.tau_bounds(EIG, 1.0, 2.0, [1.0, 0.5], "full", SEARCH)
+    assert [t["tau_bar"] for t in taus] == [0.5, 1.0]
+    lams = np.unique(EIG[1:])
+    for t in taus:
+        each = [bounds.mode_upper_bound(A, lam * B, t["tau_bar"], SEARCH)["upper_bound"]
+                for lam in lams]
+        assert t["upper_bound"] == min(each)

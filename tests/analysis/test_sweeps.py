@@ -1,0 +1,91 @@
+"""Sweeps (sdconsensus.analysis.sweeps): chunk names stable and one-to-one, the figure kinds
+of a sweep, a chunk certified as the modes are, and large graphs certified from their
+spectrum's enclosure."""
+import re
+
+import numpy as np
+import pytest
+
+from sdconsensus import families, graphs
+from sdconsensus.analysis import sweeps
+from sdconsensus.modes import system_matrices
+
+DEFAULTS = {"graphs": ["paper"], "kp": [1.0], "kd": [2.0], "tau_bar": [1.0],
+            "variants": ["full", "position"], "methods": ["derived"]}
+
+
+def test_chunk_names_are_stable_when_a_value_is_added():
+    a = sweeps.chunks("s", sweeps.resolve({"tau_bar": [0.5, 1.0]}, DEFAULTS))
+    b = sweeps.chunks("s", sweeps.resolve({"tau_bar": [0.5, 1.0, 1.5]}, DEFAULTS))
+    assert set(a) < set(b) and len(b) - len(a) == 2  # one per variant
+    for name in a:
+        assert a[name] == b[name]
+    assert all("/" not in n and ":" not in n for n in b)
+
+
+def test_figure_kinds():
+    assert sweeps.figure_kinds(sweeps.resolve({"tau_bar": [0.5, 1.0]}, DEFAULTS)) == ["tau"]
+    assert sweeps.figure_kinds(sweeps.resolve({"kp": [1, 2], "kd": [1, 2]}, DEFAULTS)) == ["gains"]
+    sizes = sweeps.resolve({"graphs": ["ring:5", "ring:7"]}, DEFAULTS)
+    assert sweeps.figure_kinds(sizes) == ["size"]
+
+
+def test_run_chunk_matches_direct_certification():
+    chunk = sweeps.chunks("s", sweeps.resolve({"kd": [1.5, 2.0]}, DEFAULTS))
+    name = next(n for n in chunk if "__full__" in n)
+    rows = sweeps.run_chunk(chunk[name])
+    assert [r["kd"] for r in rows] == [1.5, 2.0]
+    lams = graphs.spectrum(graphs.from_spec("paper").adjacency).eigenvalues[1:]
+    for r in rows:
+        A, B = system_matrices(1.0, r["kd"], "full")
+        cert = families.make("derived", A, B, 1.0)
+        direct = min(cert.max_alpha(lam).alpha for lam in lams)
+        assert r["alpha"] == pytest.approx(direct, abs=2e-4)
+        assert r["consistent"] and r["valid"] and r["certified_by"] == "modes" and r["modes"] == 5
+
+
+def test_large_graph_uses_the_spectrum_enclosure():
+    spec = "erdos_renyi:200:0.05:2"
+    n, lams, interval = sweeps.graph_modes(spec)
+    assert n == 200 and interval is not None
+    ev = graphs.spectrum(graphs.from_spec(spec).adjacency).eigenvalues[1:]
+    assert interval[0] <= ev.min() + 1e-9 and ev.max() <= interval[1] + 1e-9
+    chunk = {"sweep": "s", "graph": spec, "variant": "full", "method": "derived",
+             "tau_bar": 1.0, "kp": 1.0, "kd": [2.0]}
+    row = sweeps.run_chunk(chunk)[0]
+    assert row["certified_by"] == "interval" and row["alpha"] > 0.1 and row["consistent"]
+
+
+def test_a_long_ring_gets_its_modes_without_lanczos():
+    n, lams, interval = sweeps.graph_modes("ring:30000")
+    assert n == 30000 and interval[1] == pytest.approx(np.cos(2 * np.pi / 30000), abs=1e-14)
+
+
+# -- 6. chunk names are one-to-one --------------------------------------------------------
+def test_close_values_get_their_own_chunks():
+    defaults = {"graphs": ["paper"], "kp": [1.0], "kd": [2.0], "tau_bar": [1.0],
+                "variants": ["full"], "methods": ["derived"]}
+    taus = [0.1, 0.1000001, 1e-6, 1e308, 1.0, 2.0]
+    ch = sweeps.chunks("s", sweeps.resolve({"tau_bar": taus}, defaults))
+    assert len(ch) == len(taus)
+    assert sorted(c["tau_bar"] for c in ch.values()) == sorted(taus)
+    assert all(re.fullmatch(r"[A-Za-z0-9_.-]+", name) for name in ch)
+    assert "paper__full__derived__tau1__kp1" in ch  # integers keep short names
+
+
+def test_aggregate_sorts_the_chunks_and_the_summary_counts_them():
+    import pandas as pd
+
+    def row(tau, kd, alpha, consistent):
+        return dict({c: None for c in sweeps.COLUMNS}, sweep="s", graph="paper",
+                    variant="full", method="derived", tau_bar=tau, kp=1.0, kd=kd,
+                    alpha=alpha, consistent=consistent)
+
+    df = sweeps.aggregate([pd.DataFrame([row(1.0, 2.0, 0.1, True)]),
+                           pd.DataFrame([row(0.5, 3.0, None, None), row(0.5, 2.0, 0.3, False)])])
+    assert list(df.columns) == sweeps.COLUMNS
+    assert list(zip(df["tau_bar"], df["kd"], strict=True)) == [(0.5, 2.0), (0.5, 3.0),
+                                                               (1.0, 2.0)]
+    line = sweeps.summary_line("s", df)
+    assert line.startswith("sweep s: 3 configurations, 2 certified")
+    assert line.endswith("2 certified, 1 ABOVE THEIR BOUND, alpha in [0.1, 0.3]")

@@ -1,0 +1,52 @@
+"""The affine conic programme assembled once (sdconsensus.engine.program): non-affine blocks
+refused, the compiled value map equal to a direct assembly for every family, and the
+margin's slope from the duals equal to finite differences."""
+
+import numpy as np
+import pytest
+
+from sdconsensus import engine, families
+from sdconsensus.graphs import from_spec, spectrum
+from sdconsensus.modes import system_matrices
+
+LAM2 = float(spectrum(from_spec("paper").adjacency).eigenvalues[1])
+
+
+def _toy(blocks, n_params=2):
+    lay = engine.Layout([("P", "sym", 2)])
+    return engine.AffineConicProgram(lay, blocks, n_params,
+                                     lambda V: np.trace(V["P"], axis1=-2, axis2=-1))
+
+
+def test_non_affine_blocks_are_refused():
+    A = np.array([[0.0, 1.0], [-1.0, -1.0]])
+    with pytest.raises(ValueError, match="not affine"):
+        _toy(lambda V, p: [V["P"], -(A.T @ V["P"] + V["P"] @ A) - p[0] ** 2 * V["P"]])
+
+
+@pytest.mark.parametrize("method", families.METHODS)
+def test_compiled_values_match_a_direct_assembly(method, rng):
+    """The affine value map of the compiled pattern equals the data built at p."""
+    A, B = system_matrices(1.0, 2.0, "full")
+    fam = families.make(method, A, B, 1.0)
+    prog = fam.program_for(LAM2)
+    for n_points in (1, 3) if fam.supports_vertices else (1,):
+        pts = [rng.normal(size=prog.n_params) for _ in range(n_points)]
+        dense, b, _ = prog.conic_data(pts)
+        c = prog.compiled(n_points)
+        vals, bb = prog.data(pts)
+        rebuilt = np.zeros(c["shape"])
+        rebuilt[c["rows"], c["cols"]] = vals
+        np.testing.assert_allclose(rebuilt, dense, atol=1e-12)
+        np.testing.assert_allclose(bb, b, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", families.METHODS)
+def test_margin_slope_from_the_duals_matches_finite_differences(method):
+    A, B = system_matrices(1.0, 2.0, "full")
+    fam = families.make(method, A, B, 1.0)
+    for alpha in (0.05, 0.1):
+        r = fam.test(LAM2, alpha)
+        r2 = fam.test(LAM2, alpha + 1e-5)
+        fd = (r2.margin - r.margin) / 1e-5
+        assert r.slope == pytest.approx(fd, rel=2e-2, abs=1e-6)

@@ -1,0 +1,51 @@
+"""The search for the largest certified α (sdconsensus.engine.search): a known threshold,
+a bisection without slopes, nothing certified at α = 0, and tolerances below the float
+spacing of the bracket."""
+
+import pytest
+
+from sdconsensus import engine
+
+
+def test_search_on_a_known_threshold():
+    """Feasible iff α < root; margin linear in α: the bracket closes on the root."""
+    for root in (0.0123, 0.2, 0.49):
+        def test(a, root=root):
+            t = 0.1 * (root - a)
+            ok = a < root
+            return engine.Test("c" if ok else None, t, False, -0.1 if ok else None)
+
+        res = engine.max_alpha(test, 0.5, 1e-4)
+        assert root - 1e-4 <= res.alpha < root
+        assert res.n_solves <= 6
+        # every accepted point is a tested, feasible one
+        assert all(a < root for a, _ in res.accepted)
+
+
+def test_search_without_slopes_is_a_bisection():
+    def test(a):
+        return engine.Test("c" if a < 0.3 else None, None, False)
+
+    res = engine.max_alpha(test, 0.5, 1e-4)
+    assert 0.3 - 1e-4 <= res.alpha < 0.3 and res.n_solves <= 16
+
+
+def test_search_infeasible_at_zero_certifies_nothing():
+    res = engine.max_alpha(lambda a: engine.Test(None, -1.0, False), 0.5, 1e-4)
+    assert res.alpha is None and res.n_solves == 2  # the probe and α = 0
+
+
+@pytest.mark.parametrize("tol", [1e-17, 1e-300])
+def test_a_tolerance_below_float_spacing_ends(tol):
+    """The search's tolerance is raised to 64 spacings of its bracket: it ends."""
+    calls = []
+
+    def test(alpha):
+        calls.append(alpha)
+        ok = alpha <= 0.3
+        return engine.Test(certificate=ok or None, margin=None, slope=None, failed=False)
+
+    res = engine.max_alpha(test, 1.0, tol)
+    assert len(calls) < 80 and res.alpha == pytest.approx(0.3, abs=1e-13)
+    with pytest.raises(ValueError, match="tol"):
+        engine.max_alpha(test, 1.0, float("nan"))

@@ -1,0 +1,44 @@
+"""Stage ``sweeps`` (sdconsensus.stages.sweep_jobs): one chunk of a sweep, the sweep's table
+from its chunks with its summary line, and the sweep's figure."""
+
+import pandas as pd
+import pytest
+
+from sdconsensus import families, graphs
+from sdconsensus.analysis import sweeps
+from sdconsensus.modes import system_matrices
+from sdconsensus.settings import BracketSettings, CertificationSettings
+from sdconsensus.stages import sweep_jobs
+
+CERT = CertificationSettings(tol=1e-3)
+
+
+def test_chunks_aggregate_and_figure(tmp_path, capsys, saved):
+    chunk_paths = []
+    for tau in (0.5, 1.0):
+        values = {"sweep": "s", "graph": "paper", "variant": "full", "method": "derived",
+                  "tau_bar": tau, "kp": 1.0, "kd": [2.0]}
+        name = sweeps.chunk_name("paper", "full", "derived", tau, 1.0)
+        chunk_paths.append(str(tmp_path / f"{name}.csv"))
+        sweep_jobs.sweep_chunk(table=chunk_paths[-1], values=values, certification=CERT,
+                               n_grid=50, bracket=BracketSettings(), sweep="s", chunk=name)
+    first = pd.read_csv(chunk_paths[0])
+    assert list(first.columns) == sweeps.COLUMNS and len(first) == 1
+    # the chunk's rate is the network minimum of the derived LMI over the paper's modes
+    lams = graphs.spectrum(graphs.from_spec("paper").adjacency).eigenvalues[1:]
+    fam = families.make("derived", *system_matrices(1.0, 2.0, "full"), 0.5, CERT)
+    direct = min(fam.max_alpha(lam, tol=1e-3).alpha for lam in lams)
+    assert first["alpha"].iloc[0] == pytest.approx(direct, abs=2e-3)
+
+    table = tmp_path / "s.csv"
+    sweep_jobs.sweep_aggregate(chunks=chunk_paths[::-1], table=str(table), sweep="s")
+    df = pd.read_csv(table)
+    assert list(df["tau_bar"]) == [0.5, 1.0]  # sorted, whatever the order of the chunks
+    line = capsys.readouterr().out.strip()
+    assert line.startswith("sweep s: 2 configurations, 2 certified")
+
+    figure = [str(tmp_path / "t.pdf"), str(tmp_path / "t.png")]
+    sweep_jobs.sweep_figure(table=str(table), figure=figure, style={"dpi": 40}, sweep="s",
+                            kind="tau")
+    assert set(saved) == set(figure)
+    assert saved[figure[0]]._suptitle.get_text().startswith("Sweep s: certified network rate")
