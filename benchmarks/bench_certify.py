@@ -49,7 +49,8 @@ def time_family(method, variant, lams, repeat):
     compile_ms = 1e3 * (time.perf_counter() - t0)
     fam.max_alpha(lams[0])  # warm: the solver objects are built on first use
     clock = [0.0]
-    solvers = fam.program._solvers
+    # the polar family drives its own programs: its solver share is not measured
+    solvers = fam.program._solvers if hasattr(fam, "program") else {}
     for key in list(solvers):
         solvers[key] = _Timed(solvers[key], clock)
     times, solves = [], []
@@ -60,7 +61,8 @@ def time_family(method, variant, lams, repeat):
             times.append(time.perf_counter() - t0)
             solves.append(res.n_solves)
     return dict(compile_ms=compile_ms, median_ms=1e3 * statistics.median(times),
-                solves=statistics.median(solves), share=clock[0] / sum(times))
+                solves=statistics.median(solves),
+                share=clock[0] / sum(times) if solvers else float("nan"))
 
 
 def naive_derived(A, B, tau_bar, lam, tol=1e-4):

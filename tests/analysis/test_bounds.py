@@ -209,3 +209,91 @@ def test_benchmark_constant_sampling_limit():
     # just below the limit Φ(h) is Schur, just above it is not
     assert bounds.periodic_rate(A, BD, b.upper_bound - 1e-4) > 0 > bounds.periodic_rate(
         A, BD, b.upper_bound + 1e-4)
+
+
+def _descend_one_by_one(maps, lengths, start, sweeps=8):
+    """The coordinate descent written plainly: every candidate sequence's product is
+    formed factor by factor and its spectral radius taken by an eigenvalue routine."""
+    cur = list(start)
+
+    def rate(seq):
+        M = np.eye(maps.shape[-1])
+        for i in seq:
+            M = maps[i] @ M
+        with np.errstate(divide="ignore"):
+            return -np.log(np.abs(np.linalg.eigvals(M)).max()) / lengths[seq].sum()
+
+    best = rate(cur)
+    for _ in range(sweeps):
+        improved = False
+        for j in range(len(cur)):
+            r = [rate(cur[:j] + [x] + cur[j + 1:]) for x in range(lengths.size)]
+            k = int(np.argmin(r))
+            if r[k] < best - 1e-15:
+                best, cur[j], improved = r[k], k, True
+        if not improved:
+            break
+    return best, cur
+
+
+@pytest.mark.parametrize("variant,lam,m", [("full", LAM2, 2), ("position", -0.9, 2),
+                                           ("random", None, 3)])
+def test_batched_descent_is_the_plain_descent(variant, lam, m):
+    """Many starts at once, each letter of a position tried through one trace of the other
+    factors' cyclic product: the same rates and letters as the plain descent."""
+    rng = np.random.default_rng(7)
+    if variant == "random":
+        A, Bd = rng.normal(size=(m, m)) - 1.5 * np.eye(m), 0.5 * rng.normal(size=(m, m))
+    else:
+        A, B = system_matrices(1.0, 2.0, variant)
+        Bd = lam * B
+    h = np.linspace(0.05, 1.0, 9)
+    maps = bounds.interval_map(A, Bd, h)
+    starts = rng.integers(0, h.size, size=(6, 4))
+    vals, curs = bounds._descend_many(maps, h, starts)
+    # rows of several sizes in one batch: the same starts padded to 6 letters, and
+    # starts of 2 letters beside them
+    short = rng.integers(0, h.size, size=(3, 2))
+    padded = np.vstack([np.hstack([starts, np.zeros((6, 2), int)]),
+                        np.hstack([short, np.zeros((3, 4), int)])])
+    pvals, pcurs = bounds._descend_many(maps, h, padded, sizes=[4] * 6 + [2] * 3)
+    assert (pcurs[:6, 4:] == -1).all() and (pcurs[6:, 2:] == -1).all()
+    for s in range(starts.shape[0]):
+        val, cur = _descend_one_by_one(maps, h, starts[s].tolist())
+        assert vals[s] == pytest.approx(val, rel=1e-9, abs=1e-12)
+        assert pvals[s] == pytest.approx(val, rel=1e-9, abs=1e-12)
+        # the letters found give that rate (ties between letters may be broken apart)
+        assert bounds.sequence_rate(A, Bd, h[curs[s]]) == pytest.approx(val, rel=1e-9)
+    for s in range(short.shape[0]):
+        val, _ = _descend_one_by_one(maps, h, short[s].tolist())
+        assert pvals[6 + s] == pytest.approx(val, rel=1e-9, abs=1e-12)
+
+
+def test_exp_grid_is_the_exponential_at_every_point():
+    A, B = system_matrices(1.0, 2.0, "full")
+    M = np.zeros((4, 4))
+    M[:2, :2], M[:2, 2:] = A, LAM2 * B
+    from scipy.linalg import expm
+
+    for count in (1, 2, 7, 64):
+        grid = bounds._exp_grid(M, 0.1, 0.03, count)
+        ref = np.stack([expm(M * (0.1 + 0.03 * k)) for k in range(count)])
+        np.testing.assert_allclose(grid, ref, rtol=1e-11, atol=1e-13)
+
+
+def test_the_descent_stops_where_no_letter_lowers_the_rate():
+    """The stopping rule (docs/methods.md): a descent that ends before its last sweep
+    ends at a sequence where no single letter, tried at any position, lowers the exact
+    rate by more than 1e-15 (a coordinate-wise minimum)."""
+    A, B = system_matrices(1.0, 2.0, "full")
+    h = np.linspace(0.02, 1.0, 12)
+    maps = bounds.interval_map(A, LAM2 * B, h)
+    starts = np.random.default_rng(3).integers(0, h.size, size=(8, 5))
+    vals, curs = bounds._descend_many(maps, h, starts, sweeps=100)
+    for val, cur in zip(vals, curs, strict=True):
+        assert bounds.sequence_rate(A, LAM2 * B, h[cur]) == pytest.approx(val, rel=1e-9)
+        for j in range(cur.size):
+            for x in range(h.size):
+                other = cur.copy()
+                other[j] = x
+                assert bounds.sequence_rate(A, LAM2 * B, h[other]) >= val - 1e-9

@@ -64,4 +64,44 @@ def test_bounds_along_lambda_and_tau_bar():
     for t in taus:
         each = [bounds.mode_upper_bound(A, lam * B, t["tau_bar"], SEARCH)["upper_bound"]
                 for lam in lams]
-        assert t["upper_bound"] == min(each)
+        assert t["upper_bound"] <= min(each)
+        # the bound is the exact rate of its sequence at one of the modes, and the
+        # sequence is admissible at this τ̄
+        seq = bounds.parse_sequence(t["worst_sequence"])
+        assert seq.max() <= t["tau_bar"] + 1e-12
+        rates = [bounds.sequence_rate(A, lam * B, seq) for lam in lams]
+        assert min(rates) == pytest.approx(t["upper_bound"], rel=1e-12)
+
+
+def test_bounds_and_certificates_are_monotone_in_tau_bar():
+    """Along τ̄ the bound never rises (a sequence admissible at τ̄ is admissible at every
+    larger τ̄) and the certificate never rises either (one valid up to τ̄' holds below it),
+    where each point on its own was not monotone: constant sampling at the network level
+    dips and rises with τ̄."""
+    taus = np.round(np.arange(0.25, 1.2501, 0.05), 12).tolist()
+    rows = scans.tau_bounds(EIG, 1.0, 2.0, taus, "full", SearchSettings())
+    ub = np.array([r["upper_bound"] for r in rows])
+    assert np.all(np.diff(ub) <= 0)
+    A, B = system_matrices(1.0, 2.0, "full")
+    lams = np.unique(EIG[1:])
+    alone = np.array([min(bounds.mode_upper_bound(A, lam * B, t)["upper_bound"] for lam in lams)
+                      for t in taus])
+    assert np.all(ub <= alone + 1e-15)
+    cert = scans.tau_curve(EIG, 1.0, 2.0, taus[::4], "full", "derived", CERT, n_grid=50)
+    # certified up to τ̄ = 1.05, nothing at 1.25: "not certified" only at the large end
+    alpha = [r["alpha"] for r in cert]
+    assert alpha[-1] is None and None not in alpha[:-1]
+    assert np.all(np.diff(alpha[:-1]) <= 0)
+    assert all(r["from_tau_bar"] >= r["tau_bar"] for r in cert)
+    assert all(a <= u + 1e-6 for a, u in zip(alpha[:-1], ub[::4], strict=False))
+
+
+def test_a_point_takes_the_certificate_of_a_larger_tau_bar(monkeypatch):
+    """Where the certificate of a larger τ̄ is better (a family's search can fall short at
+    one point), the smaller τ̄ reports it, and says whose it is."""
+    own = {0.5: 0.2, 0.75: 0.3, 1.0: None}
+    monkeypatch.setattr(scans.certify, "network_max_alpha",
+                        lambda fam, lams, ub, tol, factors: (own[fam.tau_bar], 0.6))
+    rows = scans.tau_curve(EIG, 1.0, 2.0, [1.0, 0.75, 0.5], "full", "derived", CERT, n_grid=50)
+    assert [(r["alpha"], r["from_tau_bar"]) for r in rows] == [(0.3, 0.75), (0.3, 0.75),
+                                                                (None, 1.0)]

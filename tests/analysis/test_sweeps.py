@@ -9,6 +9,7 @@ import pytest
 from sdconsensus import families, graphs
 from sdconsensus.analysis import sweeps
 from sdconsensus.modes import system_matrices
+from sdconsensus.settings import CertificationSettings, SearchSettings
 
 DEFAULTS = {"graphs": ["paper"], "kp": [1.0], "kd": [2.0], "tau_bar": [1.0],
             "variants": ["full", "position"], "methods": ["derived"]}
@@ -42,6 +43,30 @@ def test_run_chunk_matches_direct_certification():
         direct = min(cert.max_alpha(lam).alpha for lam in lams)
         assert r["alpha"] == pytest.approx(direct, abs=2e-4)
         assert r["consistent"] and r["valid"] and r["certified_by"] == "modes" and r["modes"] == 5
+
+
+def test_the_sweep_bound_is_the_sequence_search_over_the_modes():
+    """A sweep row's bound is the network minimum of the search behind every bound
+    (bounds.mode_upper_bound), not constant sampling alone: at the paper's configuration
+    the flow-burst sequence gives 0.2961 where constant sampling gives 0.3218."""
+    from sdconsensus.analysis import bounds
+    from sdconsensus.modes import distinct_modes, mode_parameter
+
+    chunk = {"sweep": "s", "graph": "paper", "variant": "full", "method": "derived",
+             "tau_bar": 1.0, "kp": 1.0, "kd": [2.0]}
+    row = sweeps.run_chunk(chunk)[0]
+    lams, _ = distinct_modes(graphs.spectrum(graphs.from_spec("paper").adjacency).eigenvalues)
+    A, B = system_matrices(1.0, 2.0, "full")
+    each = [bounds.mode_upper_bound(A, mode_parameter("full", lam) * B, 1.0)["upper_bound"]
+            for lam in lams]
+    constant = min(bounds.constant_sampling_bound(A, mode_parameter("full", lam) * B,
+                                                  1.0).upper_bound for lam in lams)
+    assert row["upper_bound"] == pytest.approx(min(each), abs=1e-12)
+    assert row["upper_bound"] == pytest.approx(0.29615, abs=1e-4)
+    assert constant == pytest.approx(0.32182, abs=1e-4)
+    assert row["alpha"] <= row["upper_bound"] and row["consistent"]
+    with pytest.raises(ValueError, match="h_min"):
+        sweeps.run_chunk(chunk, CertificationSettings(h_min=0.1), SearchSettings())
 
 
 def test_large_graph_uses_the_spectrum_enclosure():

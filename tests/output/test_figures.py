@@ -79,7 +79,7 @@ def test_tau_sweep_draws_every_graph(drawn):
     labels = _texts(fig)
     for graph in ("paper", "ring:10", "complete:30"):
         assert f"{graph}, derived" in labels and f"{graph}, lifted" in labels
-        assert f"{graph}: bound (constant sampling)" in labels
+        assert f"{graph}: bound (worst sequence found)" in labels
     assert "$k_p = 1$, $k_d = 2$" in fig._suptitle.get_text()
 
 

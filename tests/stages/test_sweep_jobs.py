@@ -7,7 +7,7 @@ import pytest
 from sdconsensus import families, graphs
 from sdconsensus.analysis import sweeps
 from sdconsensus.modes import system_matrices
-from sdconsensus.settings import BracketSettings, CertificationSettings
+from sdconsensus.settings import BracketSettings, CertificationSettings, SearchSettings
 from sdconsensus.stages import sweep_jobs
 
 CERT = CertificationSettings(tol=1e-3)
@@ -21,7 +21,9 @@ def test_chunks_aggregate_and_figure(tmp_path, capsys, saved):
         name = sweeps.chunk_name("paper", "full", "derived", tau, 1.0)
         chunk_paths.append(str(tmp_path / f"{name}.csv"))
         sweep_jobs.sweep_chunk(table=chunk_paths[-1], values=values, certification=CERT,
-                               n_grid=50, bracket=BracketSettings(), sweep="s", chunk=name)
+                               search=SearchSettings(n_grid=50, search_length=2,
+                                                     search_starts=2),
+                               bracket=BracketSettings(), sweep="s", chunk=name)
     first = pd.read_csv(chunk_paths[0])
     assert list(first.columns) == sweeps.COLUMNS and len(first) == 1
     # the chunk's rate is the network minimum of the derived LMI over the paper's modes

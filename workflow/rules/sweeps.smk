@@ -13,7 +13,7 @@ rule sweep_chunk:
         certification=lambda wildcards: settings(
             "certification", tol=SWEEPS[wildcards.sweep]["tol"]
         ),
-        n_grid=config["bounds"]["n_grid"],
+        search=settings("search"),
         bracket=settings("bracket"),
     script:
         "../../scripts/job.py"

@@ -72,35 +72,45 @@ def _log_radius_near_identity(X):
     return 0.5 * np.log1p(2 * mu.real + np.abs(mu) ** 2).max(axis=-1)
 
 
+def _exp_grid(M, start, step, count):
+    """``e^{M (start + k·step)}`` for ``k = 0..count−1``, shape (count, n, n).
+
+    Two matrix exponentials, then doubling: the first ``2^i`` terms times ``e^{M 2^i step}``
+    give the next ``2^i``, so ``count`` terms take ``log₂ count`` batched products.
+    """
+    out = np.empty((count, *M.shape))
+    out[0] = expm(start * M)
+    S = expm(step * M)
+    done = 1
+    while done < count:
+        take = min(done, count - done)
+        out[done:done + take] = out[:take] @ S
+        S = S @ S
+        done += take
+    return out
+
+
 def _gamma_grid(A, start, step, count):
     """``Γ(start + k·step) = ∫₀ʰ e^{As} ds`` for ``k = 0..count−1``, shape (count, m, m).
 
-    ``[[A, I], [0, 0]]`` generates ``[[e^{Ah}, Γ(h)], [0, I]]``, a semigroup in h, so the
-    grid needs two matrix exponentials and ``count`` small products.
+    ``[[A, I], [0, 0]]`` generates ``[[e^{Ah}, Γ(h)], [0, I]]``, a semigroup in h.
     """
     A = np.asarray(A, float)
     m = A.shape[0]
-    M = sampled_generator(A, np.eye(m))
-    E = expm(start * M)
-    S = expm(step * M)
-    out = np.empty((count, m, m))
-    for k in range(count):
-        out[k] = E[:m, m:]
-        E = E @ S
-    return out
+    return _exp_grid(sampled_generator(A, np.eye(m)), start, step, count)[:, :m, m:]
 
 
 def _grid_maps(A, Bd, start, step, count):
     """``Φ(start + k·step)`` for ``k = 0..count−1``, shape (count, m, m)."""
     m = np.asarray(A).shape[0]
-    M = sampled_generator(A, Bd)
-    E = expm(start * M)
-    S = expm(step * M)
-    out = np.empty((count, m, m))
-    for k in range(count):
-        out[k] = E[:m, m:] + E[:m, :m]
-        E = E @ S
-    return out
+    E = _exp_grid(sampled_generator(A, Bd), start, step, count)
+    return E[:, :m, m:] + E[:, :m, :m]
+
+
+def _linspace_maps(A, Bd, h):
+    """``Φ(h)`` on an equispaced grid ``h`` (as :func:`_interval_grid` makes it)."""
+    step = (h[-1] - h[0]) / (h.size - 1) if h.size > 1 else 0.0
+    return _grid_maps(A, Bd, h[0], step, h.size)
 
 
 def _grid_rates(A, Bd, start, step, count):
@@ -307,23 +317,85 @@ def _product_rates(maps, lengths, index):
         return -np.log(spectral_radius(M)) / lengths[index].sum(axis=1)
 
 
+def _descend_many(maps, lengths, starts, sweeps=8, sizes=None):
+    """Coordinate descent over alphabet indices from many starts at once.
+
+    ``starts`` has shape (S, L): S sequences of L letters, or of ``sizes[s] ≤ L``
+    letters (the first ones of the row; the others are ignored).  Each sweep visits the
+    positions in order and gives each its best letter, as long as that lowers the rate
+    by more than 1e-15; a start whose sweep improves nothing stops there.  The rate of a
+    sequence with letter ``x`` at position ``j`` is ``−ln ρ(Φ_x R_j) / T`` with ``R_j``
+    the product of the other factors in cyclic order (the spectral radius is invariant
+    under rotation), so trying every letter at one position costs one batched trace.
+
+    Returns
+    -------
+    (rates, letters) : ndarray (S,), ndarray (S, L) of int (past ``sizes``: −1)
+    """
+    cur = np.array(starts, dtype=int, copy=True)
+    S, L = cur.shape
+    K, m = lengths.size, maps.shape[-1]
+    sizes = np.full(S, L) if sizes is None else np.asarray(sizes, int)
+    used = np.arange(L)[None, :] < sizes[:, None]
+    # past its size a row holds the identity, an extra letter of length 0 that is never
+    # offered, so that rows of every size descend together
+    cur[~used] = K
+    ext = np.concatenate([maps, np.eye(m)[None]])
+    ext_len = np.append(lengths, 0.0)
+    flat = dets = None
+    if m == 2:  # the letters flattened for the traces, and their determinants
+        flat = maps.reshape(-1, 4).T
+        dets = maps[:, 0, 0] * maps[:, 1, 1] - maps[:, 0, 1] * maps[:, 1, 0]
+    best = _product_rates(ext, ext_len, cur)
+    total = ext_len[cur].sum(axis=1)
+    active = np.ones(S, bool)
+    rows = np.arange(S)
+    eye = np.broadcast_to(np.eye(m), (S, m, m))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for _ in range(sweeps):
+            # suffixes: after[j] = Φ(c_{L−1})…Φ(c_{j+1}), fixed during the sweep because
+            # position j only changes positions ≤ j
+            after = [None] * L
+            acc = eye
+            for j in range(L - 1, -1, -1):
+                after[j] = acc
+                acc = acc @ ext[cur[:, j]]
+            before = eye  # Φ(c_{j−1})…Φ(c_0), with the letters already updated
+            improved = np.zeros(S, bool)
+            for j in range(L):
+                rest = total - ext_len[cur[:, j]]
+                R = before @ after[j]
+                if m == 2:
+                    tr = R.transpose(0, 2, 1).reshape(-1, 4) @ flat
+                    det = dets[None, :] * (R[:, 0, 0] * R[:, 1, 1]
+                                           - R[:, 0, 1] * R[:, 1, 0])[:, None]
+                    disc = tr * tr - 4.0 * det
+                    rho = np.where(disc >= 0, 0.5 * (np.abs(tr) + np.sqrt(np.abs(disc))),
+                                   np.sqrt(np.abs(det)))
+                else:
+                    rho = spectral_radius(maps[None, :, :, :] @ R[:, None, :, :])
+                r = -np.log(rho)
+                r /= rest[:, None] + lengths
+                k = np.argmin(r, axis=1)
+                val = r[rows, k]
+                take = active & used[:, j] & (val < best - 1e-15)
+                if take.any():
+                    cur[take, j] = k[take]
+                    best = np.where(take, val, best)
+                    total = np.where(take, rest + lengths[k], total)
+                    improved |= take
+                before = ext[cur[:, j]] @ before
+            active &= improved
+            if not active.any():
+                break
+    cur[~used] = -1
+    return best, cur
+
+
 def _descend(maps, lengths, start, sweeps=8):
     """Coordinate descent over alphabet indices: each position in turn takes its best."""
-    cur = np.array(start)
-    best = _product_rates(maps, lengths, cur[None])[0]
-    options = np.arange(lengths.size)
-    for _ in range(sweeps):
-        improved = False
-        for j in range(cur.size):
-            cand = np.repeat(cur[None], options.size, axis=0)
-            cand[:, j] = options
-            r = _product_rates(maps, lengths, cand)
-            k = int(np.argmin(r))
-            if r[k] < best - 1e-15:
-                best, cur, improved = float(r[k]), cand[k], True
-        if not improved:
-            break
-    return float(best), cur
+    val, cur = _descend_many(maps, lengths, np.asarray(start)[None], sweeps)
+    return float(val[0]), cur[0]
 
 
 def _constant_start(A, Bd, tau_bar, h_min):
@@ -359,12 +431,12 @@ def sequence_bound(A, Bd, tau_bar, max_len=SearchSettings.sequence_length,
     if max_len < 2:
         return best
     h = _interval_grid(tau_bar, h_min, n_grid)
-    Phi = interval_map(A, Bd, h)
+    Phi = _linspace_maps(A, Bd, h)
     m = Phi.shape[-1]
     prods, lengths = Phi, h
     if refine:
         hf = _interval_grid(tau_bar, h_min, fine)
-        maps = interval_map(A, Bd, hf)
+        maps = _linspace_maps(A, Bd, hf)
     for p in range(2, max_len + 1):
         # products Φ(h_p)…Φ(h_1) over the whole grid, one more factor per round
         prods = np.einsum("jab,ibc->ijac", Phi, prods).reshape(-1, m, m)
@@ -404,7 +476,7 @@ def burst_bound(A, Bd, tau_bar, h_min=0.0, max_len=SearchSettings.search_length,
     horizon = 10.0 * tau_bar if horizon is None else horizon
     h = _interval_grid(tau_bar, h_min, intervals)
     counts = np.unique(np.geomspace(2, max(horizon / delta, 3), 40).astype(int))
-    single = interval_map(A, Bd, h)
+    single = _linspace_maps(A, Bd, h)
     step = interval_map(A, Bd, np.array([delta]))[0]
     bursts = np.stack([np.linalg.matrix_power(step, int(n)) for n in counts])
     maps = np.concatenate([single, bursts])
@@ -413,14 +485,22 @@ def burst_bound(A, Bd, tau_bar, h_min=0.0, max_len=SearchSettings.search_length,
     best = _constant_start(A, Bd, tau_bar, h_min)
     rng = np.random.default_rng(seed)
     top = int(np.argmin(np.abs(h - tau_bar)))
+    # from each length 2..max_len: constant sampling at τ̄, then random starts (drawn in
+    # that order); all of them descend at once
+    starts_, sizes = [], []
     for length in range(2, max_len + 1):
         for s in range(starts):
-            # the first start is constant sampling at τ̄, the others random
-            start = (np.full(length, top) if s == 0
-                     else rng.integers(0, lengths.size, size=length))
-            val, cur = _descend(maps, lengths, start)
+            row = np.full(max_len, top)
+            if s > 0:
+                row[:length] = rng.integers(0, lengths.size, size=length)
+            starts_.append(row)
+            sizes.append(length)
+    if starts_:
+        vals, curs = _descend_many(maps, lengths, np.stack(starts_), sizes=sizes)
+        for val, cur, size in zip(vals, curs, sizes, strict=True):
             if val < best.upper_bound - 1e-12:
-                best = SequenceBound(val, _merge_runs([letters[i] for i in cur]))
+                best = SequenceBound(float(val),
+                                     _merge_runs([letters[i] for i in cur[:size]]))
     return best
 
 

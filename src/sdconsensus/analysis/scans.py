@@ -56,11 +56,13 @@ def tau_curve(eigenvalues, kp, kd, tau_bars, variant, method,
 
     The modes are certified in order of their constant-sampling bounds on ``n_grid``
     intervals (:func:`mode_tables.network_max_alpha`), with ``certification`` (default
-    ``CertificationSettings()``).
+    ``CertificationSettings()``).  A certificate valid up to τ̄' is valid at every smaller
+    τ̄, so each point reports the best certificate among its own and those of the larger
+    τ̄ of the list (monotone in τ̄ by construction); ``from_tau_bar`` says whose it is.
 
     Returns
     -------
-    list of dict with ``variant, method, tau_bar, alpha, binding_lambda``
+    list of dict with ``variant, method, tau_bar, alpha, binding_lambda, from_tau_bar``
     """
     s = CertificationSettings() if certification is None else certification
     lams, _ = distinct_modes(eigenvalues)
@@ -73,9 +75,17 @@ def tau_curve(eigenvalues, kp, kd, tau_bars, variant, method,
         fam = families.make(method, A, B, tau, s)
         alpha, binding = certify.network_max_alpha(fam, lams, ub, s.tol, factors=cs)
         out.append({"variant": variant, "method": method, "tau_bar": float(tau),
-                    "alpha": alpha, "binding_lambda": binding})
+                    "alpha": alpha, "binding_lambda": binding, "from_tau_bar": float(tau)})
         if progress:
             progress(f"tau_bar = {tau:g}: network alpha = {alpha} (binding lambda {binding})")
+    # a certificate valid for intervals up to τ̄' holds for every smaller τ̄ ≥ h_min:
+    # each point reports the best of its own and those of the larger τ̄
+    for i in range(len(out) - 2, -1, -1):
+        nxt = out[i + 1]
+        if (nxt["alpha"] is not None and out[i]["tau_bar"] >= s.h_min
+                and (out[i]["alpha"] is None or nxt["alpha"] > out[i]["alpha"])):
+            out[i].update(alpha=nxt["alpha"], binding_lambda=nxt["binding_lambda"],
+                          from_tau_bar=nxt["from_tau_bar"])
     return out
 
 
@@ -99,17 +109,34 @@ def lambda_bounds(kp, kd, tau_bar, variant, lambdas, search: SearchSettings | No
 
 def tau_bounds(eigenvalues, kp, kd, tau_bars, variant, search: SearchSettings | None = None):
     """Network bound (minimum over the graph's modes) for each τ̄ (``search``: the
-    sequences tried by :func:`bounds.mode_upper_bound`).
+    sequences tried by :func:`bounds.mode_upper_bound`), monotone in τ̄ by construction.
+
+    A sequence admissible at τ̄ is admissible at every larger τ̄, so each mode's bound at
+    τ̄ is the smallest of its own search and the exact rates, at this mode, of the worst
+    sequences found at every smaller τ̄ of the list.
 
     Returns
     -------
-    list of dict with ``variant, tau_bar, upper_bound``
+    list of dict with ``variant, tau_bar, upper_bound, worst_sequence`` (the sequence
+    attaining the network bound, :func:`bounds.format_sequence`)
     """
     lams, _ = distinct_modes(eigenvalues)
     A, B = system_matrices(kp, kd, variant)
+    factors = mode_parameter(variant, lams)
+    found = []  # worst sequences of the smaller τ̄, as text
     out = []
     for tau in sorted(tau_bars):
-        ub = min(bounds.mode_upper_bound(A, c * B, tau, search)["upper_bound"]
-                 for c in mode_parameter(variant, lams))
-        out.append({"variant": variant, "tau_bar": float(tau), "upper_bound": ub})
+        best = None
+        own = []
+        for c in factors:
+            b = bounds.mode_upper_bound(A, c * B, tau, search)
+            own.append(b["worst_sequence"])
+            cands = [(b["upper_bound"], b["worst_sequence"])]
+            cands += [(bounds.sequence_rate(A, c * B, bounds.parse_runs(t)), t) for t in found]
+            mode_best = min(cands, key=lambda x: x[0])
+            if best is None or mode_best[0] < best[0]:
+                best = mode_best
+        found += [t for t in dict.fromkeys(own) if t not in found]
+        out.append({"variant": variant, "tau_bar": float(tau), "upper_bound": float(best[0]),
+                    "worst_sequence": best[1]})
     return out

@@ -20,7 +20,7 @@ from sdconsensus.analysis import bounds as _bounds
 from sdconsensus.analysis import mode_tables as certify
 from sdconsensus.domains import DENSE_LIMIT
 from sdconsensus.modes import distinct_modes, mode_parameter, system_matrices
-from sdconsensus.settings import BracketSettings, CertificationSettings
+from sdconsensus.settings import BracketSettings, CertificationSettings, SearchSettings
 
 log = logging.getLogger(__name__)
 
@@ -119,17 +119,23 @@ def graph_modes(spec):
 
 
 def run_chunk(chunk: dict, certification: CertificationSettings | None = None,
-              n_grid=_bounds.DEFAULT_GRID, bracket: BracketSettings | None = None,
+              search: SearchSettings | None = None, bracket: BracketSettings | None = None,
               progress=None):
     """Certify every k_d of one chunk; one row per configuration (see :data:`COLUMNS`).
 
     ``certification`` (default ``CertificationSettings()``) is how each configuration is
-    certified, ``n_grid`` the constant-sampling bound it is judged against with
+    certified; its ``upper_bound`` is the smallest over the modes of the sequence search
+    ``search`` (:func:`bounds.mode_upper_bound`, the search behind every bound of the
+    project; default ``SearchSettings`` with the certification's ``h_min``), judged with
     ``bracket`` (default ``BracketSettings()``).
     """
     from sdconsensus.families.intervals import max_alpha_interval
 
     c = CertificationSettings() if certification is None else certification
+    search = SearchSettings(h_min=c.h_min) if search is None else search
+    if search.h_min != c.h_min:
+        raise ValueError(f"the search's h_min {search.h_min:g} is not the certification's "
+                         f"{c.h_min:g}")
     soundness_tol = (BracketSettings() if bracket is None else bracket).soundness_tol
     tol, h_min = c.tol, c.h_min
 
@@ -141,8 +147,7 @@ def run_chunk(chunk: dict, certification: CertificationSettings | None = None,
         start = time.perf_counter()
         A, B = system_matrices(kp, kd, variant)
         cs = mode_parameter(variant, lams)
-        ub = [_bounds.constant_sampling_bound(A, f * B, tau, n_grid=n_grid,
-                                              h_min=h_min).upper_bound for f in cs]
+        ub = [_bounds.mode_upper_bound(A, f * B, tau, search)["upper_bound"] for f in cs]
         failures = 0
         if interval is not None and families.supports_vertices(method):
             res = max_alpha_interval(A, B, tau, *interval, method=method, certification=c,

@@ -192,7 +192,7 @@ def sweep_figure(df, kind, title, paths, style=None):
     """Figure of one sweep table; every graph of the sweep is drawn.
 
     ``tau``: network α against τ̄, one panel per variant, a line per (graph, method)
-    and the bound (constant sampling) of each graph dotted; ``gains``: heat maps of α
+    and the bound (the worst sequence found) of each graph dotted; ``gains``: heat maps of α
     over the swept (k_p, k_d) grid, one row per (graph, method) and one column per
     variant, each swept value one cell, with the value written in it, "not certified"
     and "unstable" (a negative bound) told apart, the best gains and the paper's
@@ -220,7 +220,7 @@ def sweep_figure(df, kind, title, paths, style=None):
                 gg = g[g["graph"] == graph]
                 b = gg.drop_duplicates("tau_bar").sort_values("tau_bar")
                 ax.plot(b["tau_bar"], b["upper_bound"], color=colors[graph], lw=0.9, ls=":",
-                        label=f"{graph}: bound (constant sampling)")
+                        label=f"{graph}: bound (worst sequence found)")
                 for method, gm in gg.groupby("method", sort=True):
                     gm = gm.sort_values("tau_bar")
                     st = METHOD_STYLE.get(method, {})

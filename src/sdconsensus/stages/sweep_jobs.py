@@ -9,14 +9,14 @@ from sdconsensus.analysis import sweeps as sweeps_lib
 from sdconsensus.stages import log
 
 
-def sweep_chunk(*, table, values, certification, n_grid, bracket, sweep, chunk):
+def sweep_chunk(*, table, values, certification, search, bracket, sweep, chunk):
     import pandas as pd
 
     start = time.perf_counter()
     log.info("chunk %s of sweep %s: graph %s, %s/%s, tau_bar=%g, kp=%g, %d kd values", chunk,
              sweep, values["graph"], values["variant"], values["method"], values["tau_bar"],
              values["kp"], len(values["kd"]))
-    rows = sweeps_lib.run_chunk(values, certification, n_grid=n_grid, bracket=bracket,
+    rows = sweeps_lib.run_chunk(values, certification, search=search, bracket=bracket,
                                 progress=log.info)
     io.write_csv(table, pd.DataFrame(rows, columns=sweeps_lib.COLUMNS))
     log.info("chunk done in %.2f s", time.perf_counter() - start)
