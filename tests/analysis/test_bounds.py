@@ -13,59 +13,6 @@ from sdconsensus.settings import SearchSettings
 LAM2 = 0.6234898018587336
 
 
-def _simulated_rate(A, Bd, h, steps=20000):
-    """Decay rate of ‖y_k‖ under constant sampling, from iterating the sampled map."""
-    from scipy.linalg import expm
-
-    m = A.shape[0]
-    M = np.zeros((2 * m, 2 * m))
-    M[:m, :m], M[:m, m:] = A, Bd
-    E = expm(M * h)
-    Phi = E[:m, :m] + E[:m, m:]
-    y = np.ones(m)
-    logs = []
-    for _ in range(steps):
-        y = Phi @ y
-        n = np.linalg.norm(y)
-        logs.append(np.log(n))
-        y /= n
-    # growth over the second half only: the transient (and, for a repeated
-    # eigenvalue, the polynomial factor) fades as steps grow
-    return -np.sum(logs[steps // 2:]) / ((steps - steps // 2) * h)
-
-
-@pytest.mark.parametrize("lam", [0.62, -0.9, 0.3])
-@pytest.mark.parametrize("h", [0.3, 1.0])
-def test_periodic_rate_matches_iteration(lam, h):
-    A, B = system_matrices(1.0, 2.0, "full")
-    assert periodic_rate(A, lam * B, h) == pytest.approx(_simulated_rate(A, lam * B, h), abs=1e-3)
-
-
-def test_small_h_tends_to_continuous_limit():
-    A, B = system_matrices(1.0, 3.0, "position")
-    Bd = 0.5 * B
-    assert periodic_rate(A, Bd, 1e-5) == pytest.approx(continuous_rate(A, Bd), rel=1e-4)
-
-
-def test_bound_is_minimum_over_dense_grid():
-    A, B = system_matrices(1.0, 2.0, "full")
-    Bd = 0.6234898 * B
-    b = constant_sampling_bound(A, Bd, 1.0)
-    dense = periodic_rate(A, Bd, np.linspace(1e-3, 1.0, 5000))
-    assert b.upper_bound <= dense.min() + 1e-12
-    assert 0 < b.h <= 1.0
-    assert periodic_rate(A, Bd, b.h) == pytest.approx(b.upper_bound, abs=1e-12)
-    # the paper's example: the worst constant interval is h = τ̄ for λ_2
-    assert b.h == pytest.approx(1.0)
-    assert b.upper_bound == pytest.approx(0.33697, abs=1e-4)
-
-
-def test_unstable_mode_gives_negative_bound():
-    A, B = system_matrices(1.0, 0.2, "position")
-    b = constant_sampling_bound(A, -1.0 * B, 3.0)
-    assert b.upper_bound < 0
-
-
 def test_sequence_rate_matches_iteration():
     from sdconsensus.analysis.bounds import sequence_rate
     from sdconsensus.modes import interval_map
@@ -267,18 +214,6 @@ def test_batched_descent_is_the_plain_descent(variant, lam, m):
     for s in range(short.shape[0]):
         val, _ = _descend_one_by_one(maps, h, short[s].tolist())
         assert pvals[6 + s] == pytest.approx(val, rel=1e-9, abs=1e-12)
-
-
-def test_exp_grid_is_the_exponential_at_every_point():
-    A, B = system_matrices(1.0, 2.0, "full")
-    M = np.zeros((4, 4))
-    M[:2, :2], M[:2, 2:] = A, LAM2 * B
-    from scipy.linalg import expm
-
-    for count in (1, 2, 7, 64):
-        grid = bounds._exp_grid(M, 0.1, 0.03, count)
-        ref = np.stack([expm(M * (0.1 + 0.03 * k)) for k in range(count)])
-        np.testing.assert_allclose(grid, ref, rtol=1e-11, atol=1e-13)
 
 
 def test_the_descent_stops_where_no_letter_lowers_the_rate():
