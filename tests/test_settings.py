@@ -136,3 +136,15 @@ def test_schema_defaults_cover_every_keyed_field_once():
     assert keyed - set(out) == {("simulation", "sampling", "low"),
                                 ("simulation", "sampling", "high")}
     assert out[("certify", "tol")] == 1e-4 and out[("seed",)] == settings.DEFAULT_SEED
+
+
+def test_a_search_must_admit_the_certifications_intervals():
+    from sdconsensus.domains import DomainError
+    from sdconsensus.settings import CertificationSettings, SearchSettings
+
+    cert = CertificationSettings(h_min=0.1)
+    assert SearchSettings.matching(cert) == SearchSettings(h_min=0.1)
+    given = SearchSettings(h_min=0.1, search_length=2)
+    assert SearchSettings.matching(cert, given) is given
+    with pytest.raises(DomainError, match=r"search: h_min = 0\.0 differs .* h_min = 0\.1"):
+        SearchSettings.matching(cert, SearchSettings())

@@ -182,6 +182,17 @@ class SearchSettings(Settings):
     seed: int = setting("bounds", "search_seed", default=1, domain="seed", flag="")
     h_min: float = setting("h_min", default=0.0, domain="h_min")
 
+    @classmethod
+    def matching(cls, certification, search=None):
+        """``search`` (default: the default search at the certification's ``h_min``),
+        checked to admit the same intervals as ``certification``: a bound over other
+        sequences than the certificate's would judge it wrongly."""
+        search = cls(h_min=certification.h_min) if search is None else search
+        if search.h_min != certification.h_min:
+            raise domains.DomainError(f"search: h_min = {search.h_min!r} differs from the "
+                                      f"certification's h_min = {certification.h_min!r}")
+        return search
+
 
 @dataclass(frozen=True)
 class BracketSettings(Settings):

@@ -33,6 +33,7 @@ from sdconsensus.analysis.rates import (  # noqa: F401  (re-exported: the bounds
     linspace_maps,
     max_tau_bar_bound,
     periodic_rate,
+    radius_2x2,
     spectral_radius,
 )
 from sdconsensus.modes import interval_map
@@ -162,11 +163,8 @@ def _descend_many(maps, lengths, starts, sweeps=8, sizes=None):
                 R = before @ after[j]
                 if m == 2:
                     tr = R.transpose(0, 2, 1).reshape(-1, 4) @ flat
-                    det = dets[None, :] * (R[:, 0, 0] * R[:, 1, 1]
-                                           - R[:, 0, 1] * R[:, 1, 0])[:, None]
-                    disc = tr * tr - 4.0 * det
-                    rho = np.where(disc >= 0, 0.5 * (np.abs(tr) + np.sqrt(np.abs(disc))),
-                                   np.sqrt(np.abs(det)))
+                    rho = radius_2x2(tr, dets[None, :] * (R[:, 0, 0] * R[:, 1, 1]
+                                                          - R[:, 0, 1] * R[:, 1, 0])[:, None])
                 else:
                     rho = spectral_radius(maps[None, :, :, :] @ R[:, None, :, :])
                 r = -np.log(rho)

@@ -255,9 +255,7 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
                              ("search", search, SearchSettings)):
         if not isinstance(value, cls):
             raise domains.DomainError(f"{name}: {value!r} is not a {cls.__name__}")
-    if search.h_min != c.h_min:
-        raise domains.DomainError(f"search: h_min = {search.h_min!r} differs from the "
-                                  f"certification's h_min = {c.h_min!r}")
+    search = SearchSettings.matching(c, search)
     name, lams = graph_eigenvalues(graph)
     tau_bar, tol, methods = d.tau_bar, c.tol, d.methods
     domains.check_h_min(c.h_min, tau_bar)

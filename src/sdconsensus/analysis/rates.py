@@ -41,11 +41,14 @@ def spectral_radius(M):
     M = np.asarray(M, float)
     if M.shape[-1] != 2:
         return np.abs(np.linalg.eigvals(M)).max(axis=-1)
-    tr = M[..., 0, 0] + M[..., 1, 1]
-    det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
+    return radius_2x2(M[..., 0, 0] + M[..., 1, 1],
+                      M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0])
+
+
+def radius_2x2(tr, det):
+    """Spectral radius of 2×2 matrices from their traces and determinants (arrays)."""
     disc = tr * tr - 4.0 * det
-    root = np.sqrt(np.abs(disc))
-    real = 0.5 * (np.abs(tr) + root)  # real roots: the larger modulus
+    real = 0.5 * (np.abs(tr) + np.sqrt(np.abs(disc)))  # real roots: the larger modulus
     cplx = np.sqrt(np.abs(det))  # complex pair: |z|² = det
     return np.where(disc >= 0, real, cplx)
 

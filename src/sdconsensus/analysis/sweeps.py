@@ -132,10 +132,7 @@ def run_chunk(chunk: dict, certification: CertificationSettings | None = None,
     from sdconsensus.families.intervals import max_alpha_interval
 
     c = CertificationSettings() if certification is None else certification
-    search = SearchSettings(h_min=c.h_min) if search is None else search
-    if search.h_min != c.h_min:
-        raise ValueError(f"the search's h_min {search.h_min:g} is not the certification's "
-                         f"{c.h_min:g}")
+    search = SearchSettings.matching(c, search)
     soundness_tol = (BracketSettings() if bracket is None else bracket).soundness_tol
     tol, h_min = c.tol, c.h_min
 
