@@ -232,3 +232,66 @@ def test_the_descent_stops_where_no_letter_lowers_the_rate():
                 other = cur.copy()
                 other[j] = x
                 assert bounds.sequence_rate(A, LAM2 * B, h[other]) >= val - 1e-9
+
+
+def _rate_by_ode(A, Bd, runs):
+    """Exact rate of a periodic sequence with each interval's map integrated by solve_ivp."""
+    from scipy.integrate import solve_ivp
+
+    m = A.shape[0]
+    M = np.eye(m)
+    for h, n in runs:
+        cols = []
+        for y0 in np.eye(m):
+            def f(t, z, y0=y0):
+                return A @ z + Bd @ y0
+            cols.append(solve_ivp(f, (0, h), y0, rtol=1e-11, atol=1e-13).y[:, -1])
+        M = np.linalg.matrix_power(np.column_stack(cols), n) @ M
+    return -np.log(np.abs(np.linalg.eigvals(M)).max()) / sum(h * n for h, n in runs)
+
+
+DOUBLE_A = np.array([[0.0, 1.0], [0.0, 0.0]])
+DOUBLE_BD = np.array([[0.0, 0.0], [-2.0, -1.5]])
+
+
+@pytest.mark.parametrize("h_min", [0.0, 0.8])
+def test_max_tau_bar_search_finds_an_unstable_sequence_below_constant_sampling(h_min):
+    """The double integrator under u = -2x - 1.5v: constant sampling is stable up to
+    4/3 s, but an admissible sequence mixing one long interval with short ones is not
+    stable at a shorter τ̄; the reported τ̄ is that sequence's longest interval."""
+    r = bounds.max_tau_bar_search(DOUBLE_A, DOUBLE_BD, 0.0, SearchSettings(h_min=h_min))
+    assert r["constant_tau_bar"] == pytest.approx(4.0 / 3.0, abs=1e-6)
+    runs = bounds.parse_runs(r["worst_sequence"])
+    assert max(h for h, _ in runs) == pytest.approx(r["tau_bar"], rel=1e-10)
+    assert min(h for h, _ in runs) >= h_min
+    assert r["tau_bar"] < (1.12 if h_min == 0 else 1.25)
+    # the sequence does not decay: checked with maps integrated independently
+    assert _rate_by_ode(DOUBLE_A, DOUBLE_BD, runs) < 1e-6
+    assert r["rate"] < 0
+
+
+def test_max_tau_bar_search_of_a_stable_continuous_loop_keeps_constant_sampling():
+    r = bounds.max_tau_bar_search(BENCH_A, BENCH_BD, 0.0)
+    assert r["tau_bar"] <= r["constant_tau_bar"]
+    assert r["tau_bar"] == pytest.approx(PUBLISHED["constant sampling"], abs=1e-3)
+    # an unstable continuous-time loop admits no τ̄ at all
+    r = bounds.max_tau_bar_search(DOUBLE_A, -DOUBLE_BD, 0.0)
+    assert r["tau_bar"] == 0.0 and r["worst_sequence"] == "0" and r["rate"] < 0
+
+
+def test_every_bound_includes_the_limit_h_to_0_exactly():
+    """Self-sampled position protocol, slowest mode: the rate keeps falling as h -> 0,
+    so the bound is the continuous-time rate itself, stored as the sequence ``0``."""
+    A, B = system_matrices(1.0, 2.0, "self_sampled_position")
+    Bd = (LAM2 - 1.0) * B
+    b = bounds.mode_upper_bound(A, Bd, 1.0)
+    cont = -np.linalg.eigvals(A + Bd).real.max()
+    assert b["worst_sequence"] == "0" and b["h"] == 0.0
+    assert b["upper_bound"] == cont == pytest.approx(0.2103863, abs=1e-7)
+    # the grid's shortest intervals lie above it, and approach it
+    r = [periodic_rate(A, Bd, h) for h in (1e-3, 1e-4, 1e-5)]
+    assert r[0] > r[1] > r[2] > cont and r[2] - cont < 1e-6
+    assert bounds.sequence_rate(A, Bd, bounds.parse_runs("0")) == cont
+    # with a minimum interval the limit is not admissible
+    s = bounds.mode_upper_bound(A, Bd, 1.0, SearchSettings(h_min=0.1))
+    assert s["worst_sequence"] != "0" and s["upper_bound"] > cont

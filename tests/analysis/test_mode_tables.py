@@ -55,10 +55,14 @@ def test_certificates_never_exceed_the_exact_bound(paper_rows, variant):
     for b in bnd:
         # the bound is the exact rate of its stored sequence: brute-force spectral radius
         seq = bounds.parse_sequence(b["worst_sequence"])
-        M = np.eye(2)
-        for h in seq:
-            M = interval_map(A, (b["lambda"] - 1.0) * B, h) @ M
-        rate = -np.log(np.abs(np.linalg.eigvals(M)).max()) / seq.sum()
+        Bd = (b["lambda"] - 1.0) * B
+        if seq.sum() == 0:  # the limit h -> 0: the continuous-time rate
+            rate = -np.linalg.eigvals(A + Bd).real.max()
+        else:
+            M = np.eye(2)
+            for h in seq:
+                M = interval_map(A, Bd, h) @ M
+            rate = -np.log(np.abs(np.linalg.eigvals(M)).max()) / seq.sum()
         assert rate == pytest.approx(b["upper_bound"], abs=1e-6)
         # no worse than constant sampling at τ̄
         tau = interval_map(A, (b["lambda"] - 1.0) * B, 1.0)

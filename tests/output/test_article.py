@@ -68,5 +68,6 @@ def test_every_macro_the_article_uses_is_generated(root, default_settings, share
 def test_the_slowest_sequence_is_named_from_the_data():
     assert report._sequence_phrase("1", 1.0) == r"constant sampling at $\bar\tau$"
     assert report._sequence_phrase("0.5", 1.0) == r"constant sampling at $h=0.5$\,s"
+    assert "continuous-time" in report._sequence_phrase("0", 1.0)
     phrase = report._sequence_phrase("1*3;0.001*2941;0.21875", 1.0)
     assert phrase.startswith("not constant sampling") and "2941" in phrase

@@ -36,6 +36,7 @@ def test_rates_percentages_sequences_and_missing_values():
     assert latex.tex_percent(0.4713) == "47\\,\\%"
     assert latex.tex_sequence("1*3;0.001*2941;0.21875") == (
         r"1 ($\times$3), 0.001 ($\times$2941), 0.21875")
+    assert latex.tex_sequence("0") == r"$h\to 0$"
     assert latex.is_missing(None) and latex.is_missing(float("nan"))
     assert not latex.is_missing(0.0) and not latex.is_missing("")
     # a variant by its prose name (modes.VARIANT_LABELS)

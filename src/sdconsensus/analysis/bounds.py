@@ -17,6 +17,9 @@ an actual sequence, and that sequence is stored so that a simulation can replay 
 
 A sequence is written as ``;``-separated items ``h`` or ``h*n`` (``n`` repetitions of
 ``h`` seconds), e.g. ``1;1;1;0.001*2700`` (:func:`format_sequence`, :func:`parse_sequence`).
+The sequence ``0`` stands for the limit ``h → 0`` of constant sampling, the
+continuous-time rate: it is admissible as a limit when ``h_min = 0``, and every bound
+includes it exactly rather than through a short interval on a grid.
 """
 
 from __future__ import annotations
@@ -91,9 +94,12 @@ def sequence_rate(A, Bd, seq) -> float:
     """Exact rate ``−ln ρ(Φ(h_p)…Φ(h_1)) / Σh`` of the periodic sequence ``seq``.
 
     ``seq`` is a flat sequence of intervals or ``((h, n), …)`` runs (a run's power is
-    taken by repeated squaring).
+    taken by repeated squaring).  A sequence of zero length (``0``) is the limit
+    ``h → 0``: the continuous-time rate :func:`continuous_rate`.
     """
     runs = seq if len(seq) and isinstance(seq[0], tuple) else _runs(np.atleast_1d(seq))
+    if sum(h * n for h, n in runs) == 0:
+        return continuous_rate(A, Bd)
     m = np.asarray(A).shape[0]
     M = np.eye(m)
     maps = interval_map(A, Bd, np.array([h for h, _ in runs]))
@@ -334,8 +340,8 @@ def mode_upper_bound(A, Bd, tau_bar, search: SearchSettings | None = None) -> di
 
     Each candidate is written as the tables store it (:func:`format_sequence`) and its
     rate recomputed from that text, so the reported bound is the exact rate of the
-    stored, replayable sequence.  The continuous-time limit of constant sampling is
-    not itself a sequence; it enters as constant sampling at ``max(h_min, τ̄/1000)``.
+    stored, replayable sequence.  With ``h_min = 0`` the continuous-time limit of
+    constant sampling enters exactly, as the sequence ``0`` (:func:`sequence_rate`).
 
     Returns
     -------
@@ -354,8 +360,7 @@ def mode_upper_bound(A, Bd, tau_bar, search: SearchSettings | None = None) -> di
     s = SearchSettings() if search is None else search
     domains.check_growth(A, tau_bar)
     b = constant_sampling_bound(A, Bd, tau_bar, n_grid=s.n_grid, h_min=s.h_min)
-    h0 = b.h if b.h > 0 else max(s.h_min, tau_bar / 1000.0)
-    candidates = [((h0, 1),)]
+    candidates = [((b.h, 1),)]  # b.h = 0: the limit h → 0
     if s.sequence_length > 1:
         candidates.append(sequence_bound(A, Bd, tau_bar, max_len=s.sequence_length,
                                          n_grid=s.sequence_grid, h_min=s.h_min).runs)
@@ -370,3 +375,66 @@ def mode_upper_bound(A, Bd, tau_bar, search: SearchSettings | None = None) -> di
             best = (rate, text)
     return {"upper_bound": float(best[0]), "h": b.h, "constant_bound": b.upper_bound,
             "worst_sequence": best[1]}
+
+
+def max_tau_bar_search(A, Bd, alpha=0.0, search: SearchSettings | None = None,
+                       rel_tol=1e-6, h_max=None) -> dict:
+    """Upper bound on the largest τ̄ any certificate of rate ``alpha`` can reach.
+
+    A periodic sequence with every interval in ``[h_min, T]`` and exact rate below
+    ``alpha`` is admissible at every ``τ̄ ≥ T``, so no certificate of rate ``alpha`` is
+    valid there.  Bisection on τ̄, between 0 and the constant-sampling limit
+    (:func:`max_tau_bar_bound`), runs :func:`mode_upper_bound` with ``search`` at each
+    τ̄; a τ̄ where a sequence below ``alpha`` is found is replaced by that sequence's
+    longest interval.  Every reported τ̄ is thus the longest interval of a stored
+    sequence whose exact rate is below ``alpha``.
+
+    Parameters
+    ----------
+    A, Bd : array_like, shape (m, m)
+    alpha : float
+        Decay rate (1/s), ``≥ 0``.
+    search : SearchSettings, optional
+        The sequences tried (default ``SearchSettings()``); its ``h_min`` is honoured.
+    rel_tol : float
+        Bisection stops when the bracket is narrower than ``rel_tol`` times τ̄.
+    h_max : float, optional
+        Range of the constant-sampling limit (:func:`max_tau_bar_bound`).
+
+    Returns
+    -------
+    dict with ``tau_bar`` (s; ``inf`` when no sequence below ``alpha`` exists in the
+    range, ``0`` when the continuous-time rate itself is below it),
+    ``constant_tau_bar`` (the constant-sampling limit, s), ``worst_sequence`` and its
+    exact ``rate`` (1/s)
+    """
+    s = SearchSettings() if search is None else search
+    const = max_tau_bar_bound(A, Bd, alpha, h_max=h_max, h_min=s.h_min)
+    out = {"tau_bar": const.upper_bound, "constant_tau_bar": const.upper_bound,
+           "worst_sequence": None, "rate": None}
+    if const.upper_bound == 0.0:
+        out.update(worst_sequence="0", rate=continuous_rate(A, Bd))
+        return out
+    if s.h_min > 0 and const.upper_bound == s.h_min:
+        out.update(worst_sequence=format_sequence(((s.h_min, 1),)),
+                   rate=sequence_rate(A, Bd, ((s.h_min, 1),)))
+        return out
+    if not np.isfinite(const.upper_bound):
+        return out
+    hi = const.upper_bound
+    out.update(worst_sequence=format_sequence(((hi, 1),)),
+               rate=sequence_rate(A, Bd, ((hi, 1),)))
+    lo = s.h_min
+    while hi - lo > rel_tol * hi:
+        mid = 0.5 * (lo + hi)
+        if not mid > s.h_min:
+            break
+        b = mode_upper_bound(A, Bd, mid, s)
+        if b["upper_bound"] < alpha:
+            runs = parse_runs(b["worst_sequence"])
+            top = max(h for h, _ in runs)
+            hi = min(mid, top) if top > 0 else mid
+            out.update(tau_bar=hi, worst_sequence=b["worst_sequence"], rate=b["upper_bound"])
+        else:
+            lo = mid
+    return out

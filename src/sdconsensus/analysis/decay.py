@@ -114,6 +114,9 @@ def monte_carlo(adj, pi, eigenvalues, variant, evidence: EvidenceSettings | None
         worst = worst_network_sequence(eigenvalues, kp, kd, tau_bar, variant, search)[:2]
     worst_rate, worst_text = worst
     worst_seq = parse_sequence(worst_text)
+    if not worst_seq.sum() > 0:
+        # the limit h → 0 is no sequence: it is replayed by constant sampling at τ̄/1000
+        worst_seq = np.array([tau_bar / 1000.0])
     rows = []
     n = len(pi)
     for run in range(runs):

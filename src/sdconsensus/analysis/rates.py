@@ -194,11 +194,12 @@ def constant_sampling_bound(A, Bd, tau_bar, n_grid=DEFAULT_GRID, refine=True,
     return best
 
 
-def max_tau_bar_bound(A, Bd, alpha=0.0, h_max=None, n_grid=4000):
+def max_tau_bar_bound(A, Bd, alpha=0.0, h_max=None, n_grid=4000, h_min=0.0):
     """Largest τ̄ for which constant sampling still decays at rate ``alpha``.
 
-    Any certificate of rate α valid up to τ̄ needs ``r(h) ≥ α`` for every
-    ``h ∈ (0, τ̄]``, so the first ``h`` with ``r(h) < α`` bounds every certified τ̄.
+    Any certificate of rate α valid up to τ̄ needs ``r(h) ≥ α`` for every admissible
+    ``h ∈ [h_min, τ̄]``, so the first such ``h`` with ``r(h) < α`` bounds every
+    certified τ̄.
 
     Parameters
     ----------
@@ -206,27 +207,34 @@ def max_tau_bar_bound(A, Bd, alpha=0.0, h_max=None, n_grid=4000):
     alpha : float
         Decay rate (1/s), ``≥ 0``.
     h_max : float, optional
-        Search range ``(0, h_max]`` (s); default ``50 / ‖A + B_d‖``.
+        Search range ``[h_min, h_max]`` (s); default ``50 / ‖A + B_d‖`` (at least
+        ``2 h_min``).
     n_grid : int
+    h_min : float
+        Smallest admissible interval (s); 0 admits the continuous-time limit.
 
     Returns
     -------
     RateBound
         ``upper_bound`` holds the largest τ̄ (s) and ``h`` the interval where the
         rate first drops below α (equal); ``inf`` if it never does within the range,
-        ``0.0`` if even the continuous-time limit is below α.
+        ``0.0`` if even the continuous-time limit is below α, ``h_min`` if the rate at
+        ``h_min`` is.
     """
-    if continuous_rate(A, Bd) <= alpha:
+    if h_min == 0 and continuous_rate(A, Bd) <= alpha:
         return RateBound(0.0, 0.0)
     if h_max is None:
         h_max = 50.0 / max(np.linalg.norm(np.asarray(A) + np.asarray(Bd), 2), 1e-12)
-    h = h_max * np.arange(1, n_grid + 1) / n_grid
+        h_max = max(h_max, 2.0 * h_min)
+    if h_min > 0 and periodic_rate(A, Bd, h_min) < alpha:
+        return RateBound(float(h_min), float(h_min))
+    h = h_min + (h_max - h_min) * np.arange(1, n_grid + 1) / n_grid
     r = periodic_rate(A, Bd, h)
     bad = np.flatnonzero(r < alpha)
     if bad.size == 0:
         return RateBound(float("inf"), float("inf"))
     j = int(bad[0])
-    lo = h[j - 1] if j > 0 else 0.5 * h[0]
+    lo = h[j - 1] if j > 0 else (h_min if h_min > 0 else 0.5 * h[0])
     if j == 0 and periodic_rate(A, Bd, lo) < alpha:
         lo = 1e-9 * h_max
     from scipy.optimize import brentq

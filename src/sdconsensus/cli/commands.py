@@ -232,8 +232,10 @@ def cmd_system(args):
             raise UsageError(str(exc)) from None
     if args.command == "bound-system":
         if args.max_tau_bar:
-            b = bounds.max_tau_bar_bound(A, Bd, args.alpha)
-            return {"tau_bar": _finite(b.upper_bound), "alpha": args.alpha, "h": _finite(b.h)}
+            b = bounds.max_tau_bar_search(A, Bd, args.alpha, SearchSettings(h_min=args.h_min))
+            return {"tau_bar": _finite(b["tau_bar"]), "alpha": args.alpha, "h_min": args.h_min,
+                    "worst_sequence": b["worst_sequence"], "rate": b["rate"],
+                    "constant_sampling_tau_bar": _finite(b["constant_tau_bar"])}
         b = bounds.mode_upper_bound(A, Bd, args.tau_bar, SearchSettings(h_min=args.h_min))
         return {"upper_bound": b["upper_bound"], "tau_bar": args.tau_bar, "h_min": args.h_min,
                 "h": b["h"], "constant_sampling_bound": b["constant_bound"],

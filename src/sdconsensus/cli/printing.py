@@ -167,11 +167,21 @@ def print_system(rec, command, args):
     elif args.max_tau_bar:
         tau = rec["tau_bar"]
         text = "unbounded in the range searched" if tau is None else f"{tau:.5g} s"
-        print(f"largest τ̄ for rate {rec['alpha']:g} 1/s: {text}"
-              + (f" ({rec['method']})" if "method" in rec else " (exact bound, constant sampling)"))
+        if "method" in rec:
+            print(f"largest τ̄ for rate {rec['alpha']:g} 1/s: {text} ({rec['method']})")
+        elif tau is None:
+            print(f"largest τ̄ for rate {rec['alpha']:g} 1/s: {text} (no admissible sequence "
+                  "found below the rate)")
+        else:
+            const = rec["constant_sampling_tau_bar"]
+            print(f"largest τ̄ for rate {rec['alpha']:g} 1/s: below {text}: the sequence "
+                  f"{rec['worst_sequence']} (s; h*n = n intervals of h; 0: the limit h → 0) "
+                  f"decays at {rec['rate']:.3g} 1/s; constant sampling alone: "
+                  + ("-" if const is None else f"{const:.5g} s"))
     else:
         print(f"upper bound {rec['upper_bound']:.6f} 1/s (τ̄ = {rec['tau_bar']:g} s), attained by "
-              f"the sequence {rec['worst_sequence']} (s; h*n = n intervals of h); constant "
+              f"the sequence {rec['worst_sequence']} (s; h*n = n intervals of h; 0: the limit "
+              f"h → 0); constant "
               f"sampling alone: {rec['constant_sampling_bound']:.6f}")
 
 

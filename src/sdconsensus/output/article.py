@@ -234,6 +234,8 @@ def _sequence_phrase(text, tau_bar):
     items = str(text).split(";")
     if len(items) == 1 and "*" not in items[0]:
         h = float(items[0])
+        if h == 0:
+            return r"the limit $h\to 0$ of constant sampling (the continuous-time rate)"
         return (r"constant sampling at $\bar\tau$" if h == float(tau_bar) else
                 rf"constant sampling at $h={h:g}$\,s")
     return (r"not constant sampling at $\bar\tau$ but the periodic sequence "

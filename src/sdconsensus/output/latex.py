@@ -76,7 +76,10 @@ def tex_escape(text) -> str:
 
 
 def tex_sequence(text) -> str:
-    """A sampling sequence ``1*3;0.001*2941`` (s) as ``1 (×3), 0.001 (×2941)``."""
+    """A sampling sequence ``1*3;0.001*2941`` (s) as ``1 (×3), 0.001 (×2941)``; ``0``
+    (the limit of constant sampling as h → 0) as ``h → 0``."""
+    if str(text) == "0":
+        return r"$h\to 0$"
     items = []
     for item in str(text).split(";"):
         h, _, n = item.partition("*")
