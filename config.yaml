@@ -43,6 +43,18 @@ bounds:
   search_starts: 12      #   short ones: local search from 12 seeded starts per length
   search_seed: 1
 
+# Brackets [best valid certificate, best upper bound] on the true rate along the curves:
+# where (upper - lower)/upper exceeds target, a longer sequence search and polar
+# certificates of order 8, 16, ... up to max_order refine it (results/curves/brackets.csv
+# says for each point whether the target was met or the budget spent; docs/methods.md).
+bracket:
+  target: 0.01       # relative width aimed for along the curves
+  paper_point: 0.001 # and at the paper's operating point (the certificate tables)
+  max_order: 8       # highest polar order tried (1..32): 16 narrows more points, slower
+  search_length: 16  # the refinement's burst search (see bounds)
+  search_starts: 24
+  min_rate: 0.02     # 1/s: brackets whose upper bound lies below are not refined
+
 # Named parameter sweeps: any of graphs, kp, kd, tau_bar, variants, methods and tol. A sweep
 # INHERITS every key it omits from the top level above (graphs: [paper] here, so adding a
 # graph at the top adds it to the tau and gains sweeps too; tol from certify.tol; h_min

@@ -123,7 +123,10 @@ def paper_tables(tmp_path_factory):
             certs.append(c)
     table_jobs.tables(certificates=certs, bounds=bnds, modes=table_paths(d, "modes"),
                       network=table_paths(d, "certificates"),
-                      brackets=table_paths(d, "brackets"), bracket=BracketSettings())
+                      brackets=table_paths(d, "brackets"),
+                      # the refinement's first order only: the tests' tables stay quick
+                      bracket=BracketSettings(max_order=8),
+                      certification=CertificationSettings(), search=SearchSettings())
     return d, certs, bnds
 
 

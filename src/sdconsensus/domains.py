@@ -84,7 +84,10 @@ DOMAINS = {
     "cells": Domain(2, 200, "", "grid points of the lifted search", integer=True),
     "design_grid": Domain(2, 50, "", "coarse grid points per gain of the gain design",
                           integer=True),
-    "order": Domain(1, 24, "", "order of the polar certificate's polynomial", integer=True),
+    "order": Domain(1, 32, "", "order of the polar certificate's polynomial: its search "
+                    "and verification grow like the order's square", integer=True),
+    "bracket_target": Domain(0.0, 1.0, "", "a relative width (upper - lower)/upper",
+                             lo_open=True, hi_open=True),
     "n_grid": Domain(10, 100000, "", "constant intervals tried by the bound", integer=True),
     "graph_nodes": Domain(2, 2_000_000, "", "agents of a graph", integer=True),
     "seed": Domain(0, 2 ** 63 - 1, "", "a random seed", integer=True),

@@ -21,14 +21,19 @@ def paper_facts() -> dict:
     return yaml.safe_load(text)
 
 
+def is_paper_point(graph, kp, kd, tau_bar) -> bool:
+    """Whether this is the paper's example configuration (its graph, gains and τ̄)."""
+    ex = paper_facts()["example"]
+    return graph == "paper" and (kp, kd, tau_bar) == (ex["kp"], ex["kd"], ex["tau_bar"])
+
+
 def paper_claim(graph, kp, kd, tau_bar, variant):
     """The decay rate the paper states for this configuration, or ``None``.
 
     The paper states rates for its own protocol only (``full``, ``position``); the
     self-sampled variants have no claim.
     """
-    ex = paper_facts()["example"]
-    if graph != "paper" or (kp, kd, tau_bar) != (ex["kp"], ex["kd"], ex["tau_bar"]):
+    if not is_paper_point(graph, kp, kd, tau_bar):
         return None
     for c in paper_facts()["claims"]:
         if c.get("variant") == variant and "alpha" in c:

@@ -203,10 +203,32 @@ class BracketSettings(Settings):
     soundness_tol : float
         A certificate above the best upper bound by more than this (1/s) is inconsistent
         (and unsound, if its method claims a proof).
+    target : float
+        Relative width ``(upper − lower)/upper`` a bracket is refined down to.
+    paper_point : float
+        The same target at the paper's operating point (the certificate tables).
+    max_order : int
+        Highest order of the polar certificate the refinement tries (orders 8, 16, 24,
+        32 up to it): the refinement's budget on the lower side.
+    search_length, search_starts : int
+        The longer burst search the refinement runs on the upper side.
+    min_rate : float
+        Brackets whose upper bound lies below this rate (1/s) are not refined: near zero
+        a relative width says little, and below zero nothing can be certified.
     """
 
     soundness_tol: float = setting("bounds", "soundness_tol", default=1e-6,
                                    domain="soundness_tol")
+    target: float = setting("bracket", "target", default=0.01, domain="bracket_target",
+                            flag="")
+    paper_point: float = setting("bracket", "paper_point", default=0.001,
+                                 domain="bracket_target", flag="")
+    max_order: int = setting("bracket", "max_order", default=8, domain="order", flag="")
+    search_length: int = setting("bracket", "search_length", default=16,
+                                 domain="search_length", flag="")
+    search_starts: int = setting("bracket", "search_starts", default=24,
+                                 domain="search_starts", flag="")
+    min_rate: float = setting("bracket", "min_rate", default=0.02, domain="alpha", flag="")
 
 
 @dataclass(frozen=True)

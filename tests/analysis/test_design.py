@@ -191,3 +191,18 @@ def test_design_table_row_flags_the_box_edge():
     assert design.table_row(rec)["at_box_edge"] is True
     assert design.table_row(dict(rec, kp=3.0))["at_box_edge"] is False
     assert design.table_row(dict(rec, kp=None))["at_box_edge"] is None
+
+
+def test_both_gains_are_judged_on_the_tight_footing(result):
+    """The derived LMI certifies the paper's gains at 0.1418 only; refined with polar
+    certificates they are certified within the bracket target of their bound, and the
+    designed gains are judged the same way."""
+    ct, t = result.compare_tight, result.tight
+    assert ct["lower_method"].startswith("polar:") and ct["lower"] >= 0.2929
+    assert ct["upper"] <= result.compare_bound.upper_bound + 1e-12
+    assert ct["lower"] <= ct["upper"] and ct["refined"] in ("met", "budget")
+    assert t["lower"] >= result.alpha and t["lower"] <= t["upper"]
+    assert t["upper"] <= result.upper_bound.upper_bound + 1e-12
+    assert result.tight_speedup == pytest.approx(t["lower"] / ct["lower"])
+    # the cheap footing flatters the design: its speed-up shrinks once both are tight
+    assert result.speedup > result.tight_speedup

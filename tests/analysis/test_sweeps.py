@@ -108,9 +108,31 @@ def test_aggregate_sorts_the_chunks_and_the_summary_counts_them():
 
     df = sweeps.aggregate([pd.DataFrame([row(1.0, 2.0, 0.1, True)]),
                            pd.DataFrame([row(0.5, 3.0, None, None), row(0.5, 2.0, 0.3, False)])])
-    assert list(df.columns) == sweeps.COLUMNS
+    assert list(df.columns) == sweeps.TABLE_COLUMNS
     assert list(zip(df["tau_bar"], df["kd"], strict=True)) == [(0.5, 2.0), (0.5, 3.0),
                                                                (1.0, 2.0)]
     line = sweeps.summary_line("s", df)
     assert line.startswith("sweep s: 3 configurations, 2 certified")
     assert line.endswith("2 certified, 1 ABOVE THEIR BOUND, alpha in [0.1, 0.3]")
+
+
+def test_each_configuration_gets_one_bracket_over_its_methods():
+    import pandas as pd
+
+    def row(method, kd, alpha, bound, valid=True, consistent=True):
+        return dict({c: None for c in sweeps.COLUMNS}, sweep="s", graph="paper",
+                    variant="full", method=method, tau_bar=1.0, kp=1.0, kd=kd, h_min=0.0,
+                    alpha=alpha, upper_bound=bound, valid=valid, consistent=consistent)
+
+    df = sweeps.aggregate([pd.DataFrame([
+        row("derived", 2.0, 0.14, 0.2962), row("lifted", 2.0, 0.2651, 0.2961),
+        # the printed LMI has no proof, an inconsistent certificate is no result
+        row("printed", 2.0, 0.29, 0.2961, valid=False),
+        row("polar", 2.0, 0.30, 0.2961, consistent=False),
+        row("derived", 3.0, None, -0.1)])])
+    at2 = df[df["kd"] == 2.0]
+    assert set(at2["lower"]) == {0.2651} and set(at2["lower_method"]) == {"lifted"}
+    assert set(at2["upper"]) == {0.2961}
+    assert at2["width"].iloc[0] == pytest.approx((0.2961 - 0.2651) / 0.2961)
+    at3 = df[df["kd"] == 3.0].iloc[0]
+    assert pd.isna(at3["lower"]) and at3["upper"] == -0.1 and pd.isna(at3["width"])

@@ -65,9 +65,19 @@ def test_curve_and_bracket_figures_fit(drawn):
     tb = bnds.rename(columns={"lambda": "tau_bar"})
     tc["tau_bar"] += 1.1
     tb["tau_bar"] += 1.1
-    figures.bracket_figure({"lambda": (certs, bnds), "tau_bar": (tc, tb)}, [])
+    br = pd.DataFrame([dict(curve=c, variant=v, **{c: x + (1.1 if c == "tau_bar" else 0)},
+                            lower=None if x > 0.9 else 0.3 * (1 - abs(x)),
+                            lower_method="polar:8" if x > 0 else "lifted",
+                            upper=0.35 * (1 - abs(x)),
+                            refined="budget" if abs(x) < 0.3 else "no")
+                       for c in ("lambda", "tau_bar") for v in ("full", "position")
+                       for x in lam])
+    figures.bracket_figure(br, [])
     for _fig, problems in drawn:
         assert problems == []
+    legend = _texts(drawn[1][0])
+    assert "refined: polar certificate" in legend
+    assert "target width not reached (budget spent)" in legend
     # a gap of a method is a marked "not certified", never silent
     assert "polar: not certified" in _texts(drawn[0][0])
 

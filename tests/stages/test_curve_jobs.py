@@ -6,9 +6,9 @@ import pandas as pd
 import pytest
 
 from sdconsensus import families
-from sdconsensus.analysis import bounds
+from sdconsensus.analysis import bounds, refinement
 from sdconsensus.modes import system_matrices
-from sdconsensus.settings import CertificationSettings, SearchSettings
+from sdconsensus.settings import BracketSettings, CertificationSettings, SearchSettings
 from sdconsensus.stages import curve_jobs, graph_jobs
 
 CERT = CertificationSettings(tol=1e-3)
@@ -31,7 +31,47 @@ def curves(tmp_path):
     curve_jobs.curve_bounds(graph_json=g, lam=paths["lam_bound"], tau=paths["tau_bound"],
                             kp=1.0, kd=2.0, tau_bar=1.0, tau_bars=[0.5, 1.0], points=3,
                             search=SEARCH, variant="full")
+    # a wide target and a high floor: the brackets are only assembled here (the
+    # refinement itself is tested in tests/analysis/test_refinement.py)
+    wide = BracketSettings(target=0.5, min_rate=10.0)
+    for curve in ("lambda", "tau"):
+        paths[f"br_{curve}"] = str(tmp_path / f"brackets_{curve}.csv")
+    curve_jobs.curve_brackets_lambda(certs=[paths["lam"]], bound=paths["lam_bound"],
+                                     table=paths["br_lambda"], kp=1.0, kd=2.0, tau_bar=1.0,
+                                     bracket=wide, certification=CERT, search=SEARCH,
+                                     variant="full")
+    curve_jobs.curve_brackets_tau(graph_json=g, certs=[paths["tau"]], bound=paths["tau_bound"],
+                                  table=paths["br_tau"], graph="paper", kp=1.0, kd=2.0,
+                                  bracket=wide, certification=CERT, search=SEARCH,
+                                  variant="full")
+    paths["brackets"] = str(tmp_path / "brackets.csv")
+    curve_jobs.curve_brackets_table(tables=[paths["br_lambda"], paths["br_tau"]],
+                                    table=paths["brackets"])
     return tmp_path, paths
+
+
+def test_bracket_table(curves):
+    _, paths = curves
+    br = pd.read_csv(paths["brackets"], dtype={"worst_sequence": str})
+    assert list(br.columns) == refinement.BRACKET_COLUMNS
+    assert list(br["curve"]) == ["lambda"] * 3 + ["tau_bar"] * 2
+    lam = pd.read_csv(paths["lam"])
+    lb = pd.read_csv(paths["lam_bound"])
+    part = br[br["curve"] == "lambda"]
+    np.testing.assert_allclose(part["upper"], lb["upper_bound"])
+    # the derived LMI is the only method here: it is each point's lower side
+    np.testing.assert_array_equal(part["lower"].isna(), lam["alpha"].isna())
+    ok = part["lower"].notna()
+    np.testing.assert_allclose(part["lower"][ok], lam["alpha"][ok.to_numpy()])
+    assert set(part["refined"]) <= {"no", "floor"}
+    assert set(part.loc[part["lower"].isna(), "refined"]) == {"floor"}
+    w = (part["upper"] - part["lower"]) / part["upper"]
+    np.testing.assert_allclose(part["width"][ok], w[ok])
+    tau = br[br["curve"] == "tau_bar"]
+    assert list(tau["graph"]) == ["paper", "paper"] and list(tau["tau_bar"]) == [0.5, 1.0]
+    # monotone in τ̄: the lower side does not rise, and never exceeds the upper side
+    assert tau["lower"].iloc[0] >= tau["lower"].iloc[1]
+    assert np.all(tau["lower"] <= tau["upper"])
 
 
 def test_curve_tables(curves):
@@ -69,6 +109,7 @@ def test_curve_figures(curves, saved):
            for k in ("alpha_vs_lambda", "alpha_vs_tau_bar", "brackets")}
     curve_jobs.curve_figures(lam=[paths["lam"]], lam_bound=[paths["lam_bound"]],
                              tau=[paths["tau"]], tau_bound=[paths["tau_bound"]],
+                             bracket_table=paths["brackets"],
                              alpha_vs_lambda=out["alpha_vs_lambda"],
                              alpha_vs_tau_bar=out["alpha_vs_tau_bar"],
                              brackets=out["brackets"], title_lambda="one mode",

@@ -9,7 +9,12 @@ from helpers import table_paths
 
 from sdconsensus import io
 from sdconsensus.analysis.network_rate import network_rate
-from sdconsensus.settings import CertificationSettings, DesignSettings, SearchSettings
+from sdconsensus.settings import (
+    BracketSettings,
+    CertificationSettings,
+    DesignSettings,
+    SearchSettings,
+)
 from sdconsensus.stages import design_jobs, graph_jobs
 
 #: a 2 × 2 grid without refinement, coarse tolerance: the job's record, not the optimum,
@@ -17,6 +22,8 @@ from sdconsensus.stages import design_jobs, graph_jobs
 DESIGN = DesignSettings(methods=("derived",), grid=(2, 2), refine=False, compare=(1.0, 2.0))
 CERT = CertificationSettings(tol=1e-2)
 SEARCH = SearchSettings(n_grid=50, sequence_length=1, search_length=0)
+#: a wide target: the tight comparison is assembled, not refined (tests/analysis)
+WIDE = BracketSettings(target=0.9)
 
 
 def test_design_record_and_table(tmp_path, saved):
@@ -24,7 +31,8 @@ def test_design_record_and_table(tmp_path, saved):
                      graph="paper")
     out = tmp_path / "design.json"
     design_jobs.design(graph_json=str(tmp_path / "g.json"), json=str(out), design=DESIGN,
-                       certification=CERT, search=SEARCH, graph="paper", variant="full")
+                       certification=CERT, search=SEARCH, bracket=WIDE, graph="paper",
+                       variant="full")
     rec = io.read_json(out)
     assert rec["graph"] == "paper" and "wall_time" not in rec
     assert rec["kp_grid"] == pytest.approx([0.1, 10.0]) and len(rec["landscape"]) == 2
@@ -37,7 +45,8 @@ def test_design_record_and_table(tmp_path, saved):
     assert rec["compare"]["kp"] == 1.0 and rec["compare"]["kd"] == 2.0
     first = out.read_bytes()  # no clock in the record: a rerun gives the same bytes
     design_jobs.design(graph_json=str(tmp_path / "g.json"), json=str(out), design=DESIGN,
-                       certification=CERT, search=SEARCH, graph="paper", variant="full")
+                       certification=CERT, search=SEARCH, bracket=WIDE, graph="paper",
+                       variant="full")
     assert out.read_bytes() == first
 
     tables_out = table_paths(tmp_path, "design")
@@ -49,5 +58,10 @@ def test_design_record_and_table(tmp_path, saved):
     assert row["kp"] == pytest.approx(rec["kp"], rel=1e-5)
     assert row["alpha"] == pytest.approx(rec["alpha"], rel=1e-5)
     assert row["compare_alpha"] == pytest.approx(rec["compare"]["alpha"], rel=1e-5)
+    # the tight footing: here the cheap brackets themselves (a 90 % target)
+    assert rec["tight"]["lower"] == pytest.approx(rec["alpha"])
+    assert rec["compare_tight"]["lower"] == pytest.approx(rec["compare"]["alpha"])
+    assert row["tight_speedup"] == pytest.approx(rec["alpha"] / rec["compare"]["alpha"],
+                                                 rel=1e-5)
     assert set(saved) == set(figures)
     json.dumps(rec, allow_nan=False)

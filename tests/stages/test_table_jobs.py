@@ -7,7 +7,7 @@ import pytest
 from helpers import table_paths
 
 from sdconsensus.output import tables
-from sdconsensus.settings import BracketSettings
+from sdconsensus.settings import BracketSettings, CertificationSettings, SearchSettings
 from sdconsensus.stages import table_jobs as tables_stage
 
 # one worker computes the shared tables (tests/conftest.py)
@@ -18,10 +18,32 @@ def test_tables_are_byte_identical_on_rerun(paper_tables, tmp_path):
     d, certs, bnds = paper_tables
     tables_stage.tables(certificates=certs, bounds=bnds, modes=table_paths(tmp_path, "modes"),
                         network=table_paths(tmp_path, "certificates"),
-                        brackets=table_paths(tmp_path, "brackets"), bracket=BracketSettings())
+                        brackets=table_paths(tmp_path, "brackets"),
+                        bracket=BracketSettings(max_order=8),
+                        certification=CertificationSettings(), search=SearchSettings())
     for name in ("modes", "certificates", "brackets"):
         for ext in ("csv", "md", "tex"):
             assert (tmp_path / f"{name}.{ext}").read_bytes() == (d / f"{name}.{ext}").read_bytes()
+
+
+def test_the_paper_point_is_refined_towards_its_own_target(paper_tables):
+    """At the paper's operating point the brackets aim at bracket.paper_point (0.1 %):
+    the full protocol's slowest mode gets a polar certificate verified to a quarter of
+    that width, tighter than the table's own polar (order 8, tolerance 1e-3)."""
+    d, _, _ = paper_tables
+    br = pd.read_csv(d / "brackets.csv", dtype={"worst_sequence": str})
+    certs = pd.read_csv(d / "certificates.csv")
+    net = br[(br["scope"] == "network") & (br["variant"] == "full")].iloc[0]
+    polar = certs[(certs["variant"] == "full") & (certs["method"] == "polar")].iloc[0]
+    assert net["lower_method"] == "polar:8" and net["lower"] > polar["alpha"] + 5e-4
+    assert net["lower"] >= 0.2935 and net["upper"] == pytest.approx(0.29615, abs=1e-5)
+    # order 8 does not reach 0.1 %, and the row says so
+    assert net["refined"] == "budget" and 0.001 < net["width"] < 0.009
+    # the table rounds to 6 digits: the width agrees to that precision
+    assert net["width"] == pytest.approx((net["upper"] - net["lower"]) / net["upper"], abs=2e-5)
+    # modes far above the network's bound need no refinement
+    modes = br[(br["scope"] == "mode") & (br["variant"] == "full")]
+    assert set(modes.loc[modes["lower"] > 0.31, "refined"]) == {"no"}
 
 
 def test_protocols_job_writes_the_comparison_and_its_figure(paper_tables, tmp_path, saved):

@@ -86,8 +86,13 @@ def test_bracket_table(paper_tables):
     net = br[br["scope"] == "network"].set_index("variant")
     for variant in ("full", "position"):
         r = net.loc[variant]
-        assert r["lower"] == pytest.approx(certs.loc[(variant, "derived"), "best_alpha"])
-        assert r["upper"] == pytest.approx(certs.loc[(variant, "derived"), "upper_bound"])
+        # the tables' best valid certificate, or a refinement's polar certificate above it
+        best = certs.loc[(variant, "derived"), "best_alpha"]
+        if r["refined"] == "no":
+            assert r["lower"] == pytest.approx(best)
+        else:
+            assert r["lower"] > best and r["lower_method"].startswith("polar:")
+        assert r["upper"] <= certs.loc[(variant, "derived"), "upper_bound"] + 1e-9
         # the table rounds to 6 digits: the width agrees to that precision
         assert r["width"] == pytest.approx((r["upper"] - r["lower"]) / r["upper"], abs=2e-5)
         assert 0 <= r["width"] <= 0.05

@@ -65,8 +65,83 @@ rule curve_bounds:
         "../../scripts/job.py"
 
 
+rule curve_brackets_lambda:
+    input:
+        certs=expand("results/curves/lambda_{{variant}}_{method}.csv", method=CURVE_METHODS),
+        bound="results/curves/lambda_{variant}_bound.csv",
+    output:
+        table="results/curves/brackets_lambda_{variant}.csv",
+    log:
+        "logs/curves/brackets_lambda_{variant}.log",
+    conda:
+        "../envs/sdconsensus.yaml"
+    resources:
+        runtime=60,
+        mem_mb=1000,
+    params:
+        kp=config["curves"]["kp"],
+        kd=config["curves"]["kd"],
+        tau_bar=config["curves"]["tau_bar"],
+        bracket=settings("bracket"),
+        certification=settings("certification", tol=config["curves"]["tol"]),
+        search=settings(
+            "search",
+            search_length=config["curves"]["search_length"],
+            search_starts=config["curves"]["search_starts"],
+        ),
+    script:
+        "../../scripts/job.py"
+
+
+rule curve_brackets_tau:
+    input:
+        graph_json=curve_graph_json,
+        certs=expand("results/curves/tau_{{variant}}_{method}.csv", method=CURVE_METHODS),
+        bound="results/curves/tau_{variant}_bound.csv",
+    output:
+        table="results/curves/brackets_tau_{variant}.csv",
+    log:
+        "logs/curves/brackets_tau_{variant}.log",
+    conda:
+        "../envs/sdconsensus.yaml"
+    resources:
+        runtime=60,
+        mem_mb=1000,
+    params:
+        graph=config["curves"]["graph"],
+        kp=config["curves"]["kp"],
+        kd=config["curves"]["kd"],
+        bracket=settings("bracket"),
+        certification=settings("certification", tol=config["curves"]["tol"]),
+        search=settings(
+            "search",
+            search_length=config["curves"]["search_length"],
+            search_starts=config["curves"]["search_starts"],
+        ),
+    script:
+        "../../scripts/job.py"
+
+
+rule curve_brackets_table:
+    input:
+        tables=expand(
+            "results/curves/brackets_{curve}_{variant}.csv",
+            curve=["lambda", "tau"],
+            variant=VARIANTS,
+        ),
+    output:
+        table="results/curves/brackets.csv",
+    log:
+        "logs/curves/brackets.log",
+    conda:
+        "../envs/sdconsensus.yaml"
+    script:
+        "../../scripts/job.py"
+
+
 rule curve_figures:
     input:
+        bracket_table="results/curves/brackets.csv",
         lam=expand(
             "results/curves/lambda_{variant}_{method}.csv", variant=VARIANTS, method=CURVE_METHODS
         ),

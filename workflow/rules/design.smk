@@ -14,6 +14,7 @@ rule design:
         design=settings("design"),
         certification=settings("certification", tol=config["design"]["tol"]),
         search=settings("search"),
+        bracket=settings("bracket"),
     script:
         "../../scripts/job.py"
 

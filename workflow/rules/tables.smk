@@ -12,6 +12,8 @@ rule tables:
         "../envs/sdconsensus.yaml"
     params:
         bracket=settings("bracket"),
+        certification=settings("certification"),
+        search=settings("search"),
     script:
         "../../scripts/job.py"
 

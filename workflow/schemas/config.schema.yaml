@@ -112,6 +112,40 @@ properties:
         description: Order K of the polar certificate's trigonometric polynomial (1 = quadratic).
         type: integer
         x-domain: order
+  bracket:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      target:
+        description: >
+          Relative width (upper - lower)/upper to which every bracket of the curves is
+          refined (a longer sequence search, then polar certificates of rising order);
+          points the budget cannot bring there are marked refined = budget.
+        type: number
+        x-domain: bracket_target
+      paper_point:
+        description: The same target at the paper's operating point (the certificate tables).
+        type: number
+        x-domain: bracket_target
+      max_order:
+        description: Highest order of the polar certificate the refinement tries.
+        type: integer
+        x-domain: order
+      search_length:
+        description: Longest sequence of the refinement's burst search.
+        type: integer
+        x-domain: search_length
+      search_starts:
+        description: Seeded starts per length of the refinement's burst search.
+        type: integer
+        x-domain: search_starts
+      min_rate:
+        description: >
+          Brackets whose upper bound lies below this rate (1/s) are not refined
+          (refined = floor): near zero a relative width says little.
+        type: number
+        x-domain: alpha
   bounds:
     type: object
     additionalProperties: false

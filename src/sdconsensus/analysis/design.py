@@ -24,7 +24,11 @@ optimum.
 At the optimum and at the comparison gains (default the paper's ``(1, 2)``) the exact
 network upper bound (:func:`network_rate.network_bound`, the minimum over modes of
 :func:`bounds.mode_upper_bound`) is computed too, so the design reports where its
-certificate stands against the true rate.  Nothing is random (the bound's sequence
+certificate stands against the true rate.  Both points are then judged on the same
+footing, the tight one: their brackets are refined (:func:`refinement.refine_network`,
+polar certificates included) to the bracket target, and ``tight_speedup`` compares the
+refined lower sides.  A design whose cheap certificate looks better than the paper's
+gains can be slower in truth; the tight comparison says so.  Nothing is random (the bound's sequence
 search is seeded) and nothing is cached beyond one call.
 """
 
@@ -38,7 +42,7 @@ import time
 import numpy as np
 
 from sdconsensus import domains
-from sdconsensus.analysis import mode_tables
+from sdconsensus.analysis import mode_tables, refinement
 from sdconsensus.analysis.network_rate import (
     NetworkBound,
     NetworkRate,
@@ -47,7 +51,12 @@ from sdconsensus.analysis.network_rate import (
     check_variant,
     graph_eigenvalues,
 )
-from sdconsensus.settings import CertificationSettings, DesignSettings, SearchSettings
+from sdconsensus.settings import (
+    BracketSettings,
+    CertificationSettings,
+    DesignSettings,
+    SearchSettings,
+)
 
 log = logging.getLogger(__name__)
 
@@ -101,6 +110,12 @@ class GainDesign:
         Conic solves and solver failures in all of them.
     wall_time : float
         Wall time of the whole design (s), bounds included.
+    tight, compare_tight : dict or None
+        The refined bracket at the designed and at the comparison gains: ``lower``,
+        ``lower_method``, ``upper``, ``width``, ``refined``
+        (:class:`refinement.Bracket`).
+    tight_speedup : float or None
+        ``tight["lower"] / compare_tight["lower"]``: the speed-up on the tight footing.
     """
 
     graph: str | None
@@ -127,6 +142,9 @@ class GainDesign:
     n_solves: int
     solver_failures: int
     wall_time: float
+    tight: dict | None = None
+    compare_tight: dict | None = None
+    tight_speedup: float | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready: arrays as lists (NaN as ``None``), records as dicts."""
@@ -210,7 +228,8 @@ def _better(a, b):
 
 def design_gains(graph, variant="full", design: DesignSettings | None = None,
                  certification: CertificationSettings | None = None,
-                 search: SearchSettings | None = None, progress=None) -> GainDesign:
+                 search: SearchSettings | None = None, progress=None,
+                 bracket: BracketSettings | None = None) -> GainDesign:
     """Gains ``(k_p, k_d)`` with the best valid certified network rate in a box.
 
     Parameters
@@ -233,6 +252,8 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
         (default ``SearchSettings()``); its ``h_min`` must be the certification's.
     progress : callable, optional
         Called with one line (str) per grid row and per refinement poll.
+    bracket : BracketSettings, optional
+        The target and budget of the tight comparison (default ``BracketSettings()``).
 
     Returns
     -------
@@ -341,6 +362,18 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
     speedup = None
     if best is not None and cmp_rate is not None and cmp_rate.alpha and cmp_rate.alpha > 0:
         speedup = best.alpha / cmp_rate.alpha
+
+    # 4. both points on the tight footing: their brackets refined
+    b = BracketSettings() if bracket is None else bracket
+    tight = cmp_tight = tight_speedup = None
+    if best is not None:
+        tight = _tight(ev, best, bound, b, c, search)
+        say(f"tight bracket at the design: {tight}")
+    if cmp_rate is not None:
+        cmp_tight = _tight(ev, cmp_rate, cmp_bound, b, c, search)
+        say(f"tight bracket at the comparison gains: {cmp_tight}")
+    if tight and cmp_tight and tight["lower"] is not None and cmp_tight["lower"]:
+        tight_speedup = tight["lower"] / cmp_tight["lower"]
     wall = time.perf_counter() - start
     log.info("design %s tau_bar=%g %s %s: kp=%s kd=%s alpha=%s, %d points, %.1f s",
              name, tau_bar, variant, "+".join(methods), None if best is None else best.kp,
@@ -355,13 +388,28 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
         upper_bound=bound, consistent=consistent, compare=cmp_rate, compare_bound=cmp_bound,
         speedup=speedup, kp_grid=kp_grid, kd_grid=kd_grid, landscape=land, path=tuple(path),
         refine_runs=runs, n_evaluations=ev.n_evaluations, n_solves=ev.n_solves,
-        solver_failures=ev.solver_failures, wall_time=wall)
+        solver_failures=ev.solver_failures, wall_time=wall, tight=tight,
+        compare_tight=cmp_tight, tight_speedup=tight_speedup)
+
+
+def _tight(ev, rate: NetworkRate, bound: NetworkBound, bracket, certification, search):
+    """The refined bracket of the network at ``rate``'s gains (a plain dict)."""
+    from sdconsensus.modes import system_matrices
+
+    A, B = system_matrices(rate.kp, rate.kd, ev.variant)
+    start = refinement.Bracket(rate.alpha, rate.binding_method, bound.upper_bound,
+                               bound.worst_sequence)
+    res, _ = refinement.refine_network(A, B, ev.params, ev.lams, ev.tau_bar, start,
+                                       bracket.target, bracket, certification, search)
+    return {"lower": res.lower, "lower_method": res.lower_method, "upper": res.upper,
+            "width": res.width, "refined": res.refined}
 
 
 def table_row(record) -> dict:
     """One row of the design table from a :meth:`GainDesign.to_dict` record."""
     ub, cmp, cb = record.get("upper_bound") or {}, record.get("compare") or {}, \
         record.get("compare_bound") or {}
+    tight, ct = record.get("tight") or {}, record.get("compare_tight") or {}
     return dict(graph=record.get("graph"), variant=record["variant"],
                 tau_bar=record["tau_bar"], methods="+".join(record["methods"]),
                 kp=record["kp"], kd=record["kd"], alpha=record["alpha"],
@@ -371,7 +419,11 @@ def table_row(record) -> dict:
                 compare_kd=cmp.get("kd"), compare_alpha=cmp.get("alpha"),
                 compare_bound=cb.get("upper_bound"), speedup=record["speedup"],
                 gain_points=record["n_evaluations"], solver_failures=record["solver_failures"],
-                at_box_edge=_at_edge(record))
+                at_box_edge=_at_edge(record), tight_alpha=tight.get("lower"),
+                tight_method=tight.get("lower_method"), tight_width=tight.get("width"),
+                compare_tight_alpha=ct.get("lower"),
+                compare_tight_method=ct.get("lower_method"),
+                tight_speedup=record.get("tight_speedup"))
 
 
 def _at_edge(record):

@@ -29,6 +29,13 @@ COLUMNS = ["sweep", "graph", "family", "n", "kp", "kd", "tau_bar", "h_min", "var
            "method", "alpha", "binding_lambda", "upper_bound", "valid", "consistent", "modes",
            "certified_by", "solver_failures"]
 
+#: the aggregated table: the chunks' columns and each configuration's bracket, the same
+#: in every method's row (``lower``: its best valid, consistent certificate over the
+#: sweep's methods; ``upper``: its smallest bound; ``width = (upper − lower)/upper``)
+TABLE_COLUMNS = COLUMNS + ["lower", "lower_method", "upper", "width"]
+#: what identifies a configuration of a sweep (its methods share one bracket)
+CONFIG_KEY = ["graph", "variant", "tau_bar", "kp", "kd", "h_min"]
+
 #: graphs with more distinct modes than this are certified from their spectrum enclosure
 INTERVAL_THRESHOLD = 60
 
@@ -179,11 +186,38 @@ def run_chunk(chunk: dict, certification: CertificationSettings | None = None,
 
 
 def aggregate(frames) -> pd.DataFrame:
-    """One sorted table from the chunks' tables."""
+    """One sorted table from the chunks' tables, with each configuration's bracket
+    (:data:`TABLE_COLUMNS`)."""
     df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=COLUMNS)
     df = df[COLUMNS]
-    return df.sort_values(["graph", "variant", "method", "tau_bar", "kp", "kd"],
-                          kind="mergesort").reset_index(drop=True)
+    df = df.sort_values(["graph", "variant", "method", "tau_bar", "kp", "kd"],
+                        kind="mergesort").reset_index(drop=True)
+    return pd.concat([df, brackets(df)], axis=1)[TABLE_COLUMNS]
+
+
+def brackets(df: pd.DataFrame) -> pd.DataFrame:
+    """Each row's configuration bracket (:data:`CONFIG_KEY`), aligned with ``df``:
+    ``lower`` and ``lower_method`` (the best valid certificate that is consistent with
+    its bound), ``upper`` (the smallest bound of the configuration's rows) and ``width``
+    (``(upper − lower)/upper``, empty without a certificate or for ``upper ≤ 0``)."""
+    truth = {True: True, "True": True, "true": True}
+    key = pd.Series([repr(tuple(r)) for r in df[CONFIG_KEY].itertuples(index=False)],
+                    index=df.index)
+    alpha = pd.to_numeric(df["alpha"], errors="coerce")
+    bound = pd.to_numeric(df["upper_bound"], errors="coerce")
+    ok = (df["valid"].map(truth).fillna(False).astype(bool)
+          & df["consistent"].map(truth).fillna(False).astype(bool) & alpha.notna())
+    upper = bound.groupby(key).transform("min")
+    lower = pd.Series(np.nan, index=df.index)
+    method = pd.Series(None, index=df.index, dtype=object)
+    for k, idx in alpha[ok].groupby(key[ok]).groups.items():
+        # the best certificate; among equal ones the first method in name order
+        best = min(idx, key=lambda i: (-alpha[i], str(df.at[i, "method"])))
+        rows = key == k
+        lower[rows], method[rows] = alpha[best], df.at[best, "method"]
+    width = (upper - lower) / upper.where(upper > 0)
+    return pd.DataFrame({"lower": lower, "lower_method": method, "upper": upper,
+                         "width": width})
 
 
 def summary_line(name: str, df: pd.DataFrame) -> str:

@@ -98,13 +98,19 @@ class ConicFamily:
                                                  1, int(r.failed), [(float(alpha), r.certificate)]))
         return res.certificate if res.alpha is not None and res.alpha >= alpha else None
 
-    def max_alpha(self, lam, tol=CertificationSettings.tol, alpha_max=None) -> ModeCertificate:
-        """Largest certified α of mode λ (a scalar, or a vertex list if supported)."""
+    def max_alpha(self, lam, tol=CertificationSettings.tol, alpha_max=None,
+                  alpha_min=0.0) -> ModeCertificate:
+        """Largest certified α of mode λ (a scalar, or a vertex list if supported).
+
+        The search runs in ``[alpha_min, min(cap, alpha_max))``; a mode not certified
+        at ``alpha_min`` gets nothing (a caller that already holds a certificate of
+        rate ``alpha_min`` by another method only wants a better one).
+        """
         hi = self.cap(lam)
         if alpha_max is not None:
             hi = min(hi, alpha_max)
-        res = max_alpha(lambda a: self.test(lam, a), hi, tol, margin=self.margin,
-                        lam=_lam_value(lam))
+        res = max_alpha(lambda a: self.test(lam, a), hi, tol, lo=max(float(alpha_min), 0.0),
+                        margin=self.margin, lam=_lam_value(lam))
         return self.finalize(lam, res)
 
 

@@ -36,16 +36,30 @@ _U = 2.0 ** -53
 
 
 def basis(theta, order, derivative=0):
-    """``[1, cos 2θ, sin 2θ, …, cos 2Kθ, sin 2Kθ]`` (or its derivative), shape (…, 2K+1)."""
+    """``[1, cos 2θ, sin 2θ, …, cos 2Kθ, sin 2Kθ]`` (or its derivative), shape (…, 2K+1).
+
+    The pairs ``(cos 2kθ, sin 2kθ)`` are the powers ``z^k`` of ``z = e^{2iθ}``, taken by
+    products ``z^(j+n) = z^j z^n`` (one complex exponential per angle instead of 2K
+    trigonometric calls); the error of ``z^k`` adds up over its ``k − 1`` products, each
+    within ``√5·u`` (docs/polar.md).
+    """
     theta = np.asarray(theta, float)
-    cols = [np.full(theta.shape, 1.0 if derivative == 0 else 0.0)]
-    for k in range(1, order + 1):
-        w = 2.0 * k
-        # d^n/dθ^n of (cos wθ, sin wθ) is w^n (cos, sin)(wθ + nπ/2)
-        shift = derivative * np.pi / 2
-        cols += [w ** derivative * np.cos(w * theta + shift),
-                 w ** derivative * np.sin(w * theta + shift)]
-    return np.stack(cols, axis=-1)
+    out = np.empty(theta.shape + (2 * order + 1,))
+    out[..., 0] = 1.0 if derivative == 0 else 0.0
+    if order:
+        p = np.empty(theta.shape + (order,), complex)
+        p[..., 0] = np.exp(2j * theta)  # 2θ is exact: only the exponential rounds
+        n = 1
+        while n < order:  # z^(j+n) = z^j z^n for j = 1..n: the powers by doubling
+            m = min(n, order - n)
+            p[..., n:n + m] = p[..., :m] * p[..., n - 1:n]
+            n += m
+        if derivative:
+            # d^n/dθ^n e^{2ikθ} = (2ik)^n e^{2ikθ}
+            p = p * (1j ** derivative * (2.0 * np.arange(1, order + 1)) ** derivative)
+        out[..., 1::2] = p.real
+        out[..., 2::2] = p.imag
+    return out
 
 
 def derivative_sums(coef, order):

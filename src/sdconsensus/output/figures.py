@@ -140,37 +140,41 @@ def curve_figure(certs, bounds, x, xlabel, title, paths, style=None):
     save(fig, paths, s["dpi"])
 
 
-def bracket_figure(curves, paths, style=None):
+def bracket_figure(brackets, paths, style=None):
     """The bracket [best valid certificate, best upper bound] along both curves.
 
     Parameters
     ----------
-    curves : dict ``{"lambda": (certs, bounds), "tau_bar": (certs, bounds)}`` of the
-        curves' tables (see :func:`curve_figure`)
+    brackets : pandas.DataFrame
+        ``results/curves/brackets.csv`` (:data:`sdconsensus.analysis.refinement.
+        BRACKET_COLUMNS`): one row per curve point, refined to the configured target;
+        the points where the budget was spent first are marked.
     """
-    from sdconsensus.families import is_valid
-
     s = apply_style(style)
-    certs_all = pd.concat([c for c, _ in curves.values()], ignore_index=True)
-    variants = present_variants(certs_all["variant"])
+    variants = present_variants(brackets["variant"])
     fig, axes = plt.subplots(len(variants), 2, squeeze=False,
                              figsize=(s["width"], rows_height(s, len(variants))),
                              layout="constrained")
     labels = {"lambda": r"mode eigenvalue $\lambda$",
               "tau_bar": r"maximal sampling interval $\bar\tau$ (s)"}
     for j, x in enumerate(("lambda", "tau_bar")):
-        certs, bounds = curves[x]
-        valid = certs[[is_valid(m) for m in certs["method"]]]
         for i, variant in enumerate(variants):
             ax = axes[i, j]
-            b = bounds[bounds["variant"] == variant].sort_values(x)
-            v = valid[valid["variant"] == variant]
-            lo = v.groupby(x)["alpha"].max().reindex(b[x].to_numpy())
-            xs, up, low = b[x].to_numpy(float), b["upper_bound"].to_numpy(float), lo.to_numpy(float)
+            b = brackets[(brackets["curve"] == x) & (brackets["variant"] == variant)]
+            b = b.sort_values(x)
+            xs = b[x].to_numpy(float)
+            up = b["upper"].to_numpy(float)
+            low = pd.to_numeric(b["lower"], errors="coerce").to_numpy(float)
             ax.fill_between(xs, np.nan_to_num(low, nan=0.0), up, where=np.isfinite(low),
                             color="tab:green", alpha=0.3, lw=0, label="true rate lies here")
             ax.plot(xs, up, color="k", lw=1.2, label="best upper bound")
             ax.plot(xs, low, color="tab:green", lw=1.2, label="best valid certificate")
+            polar = b["lower_method"].astype(str).str.startswith("polar:").to_numpy()
+            ax.plot(xs[polar], low[polar], ".", color="tab:green", ms=3,
+                    label="refined: polar certificate")
+            spent = (b["refined"] == "budget").to_numpy()
+            ax.plot(xs[spent], up[spent], "x", color="tab:red", ms=3.5, mew=0.8,
+                    label="target width not reached (budget spent)")
             mark_uncertified(ax, xs, low, "no valid method")
             ax.set_ylim(bottom=lower_ylim(up))
             ax.set_title(f"{variant_label(variant)} protocol", fontsize="medium")

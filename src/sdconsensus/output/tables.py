@@ -20,7 +20,7 @@ CERT_COLUMNS = ["graph", "kp", "kd", "tau_bar", "variant", "method", "alpha",
                 "binding_lambda", "upper_bound", "valid", "consistent", "h_min", "paper_claim",
                 "best_alpha", "gap_ratio", "worst_sequence", "solver_failures"]
 BRACKET_COLUMNS = ["graph", "kp", "kd", "tau_bar", "h_min", "variant", "scope", "lambda",
-                   "lower", "lower_method", "upper", "width", "worst_sequence"]
+                   "lower", "lower_method", "upper", "width", "worst_sequence", "refined"]
 KEY = ["graph", "kp", "kd", "tau_bar", "variant", "method"]
 
 #: significant digits of floats in the published tables
@@ -102,11 +102,18 @@ def modes_frame(summaries) -> pd.DataFrame:
                    ascending_extra=[False])
 
 
-def brackets_frame(summaries) -> pd.DataFrame:
-    """One row per (configuration, mode) and per network: the true rate's bracket."""
+def brackets_frame(summaries, refine=None) -> pd.DataFrame:
+    """One row per (configuration, mode) and per network: the true rate's bracket.
+
+    ``refine`` (optional) takes the rows of :func:`mode_tables.brackets` and returns
+    them refined (:func:`sdconsensus.analysis.refinement.refine_table`); without it
+    ``refined`` is empty.
+    """
     from sdconsensus.analysis.mode_tables import brackets
 
     rows = brackets(summaries)
+    if refine is not None:
+        rows = refine(rows)
     df = pd.DataFrame(rows, columns=BRACKET_COLUMNS)
     order = {"network": 0, "mode": 1}
     df = df.assign(_s=df["scope"].map(order))

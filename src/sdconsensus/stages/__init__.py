@@ -31,6 +31,8 @@ STAGE_OF_RULE = {
     "bounds": "bound_jobs",
     "tables": "table_jobs", "protocols": "table_jobs",
     "curve_lambda": "curve_jobs", "curve_tau": "curve_jobs", "curve_bounds": "curve_jobs",
+    "curve_brackets_lambda": "curve_jobs", "curve_brackets_tau": "curve_jobs",
+    "curve_brackets_table": "curve_jobs",
     "curve_figures": "curve_jobs",
     "sweep_chunk": "sweep_jobs", "sweep_aggregate": "sweep_jobs", "sweep_figure": "sweep_jobs",
     "simulate": "simulation_jobs",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 from sdconsensus import io
+from sdconsensus.analysis import refinement
 from sdconsensus.analysis import scans as curves_lib
 from sdconsensus.stages import log
 
@@ -45,8 +46,53 @@ def curve_bounds(*, graph_json, lam, tau, kp, kd, tau_bar, tau_bars, points, sea
              time.perf_counter() - start)
 
 
-def curve_figures(*, lam, lam_bound, tau, tau_bound, alpha_vs_lambda, alpha_vs_tau_bar,
-                  brackets, title_lambda, title_tau, style):
+def curve_brackets_lambda(*, certs, bound, table, kp, kd, tau_bar, bracket, certification,
+                          search, variant):
+    start = time.perf_counter()
+    rows = refinement.lambda_brackets(_records(certs), io.read_records(bound), kp, kd,
+                                      tau_bar, variant, bracket, certification, search,
+                                      progress=log.info)
+    _write_brackets(table, rows, start)
+
+
+def curve_brackets_tau(*, graph_json, certs, bound, table, graph, kp, kd, bracket,
+                       certification, search, variant):
+    start = time.perf_counter()
+    g = io.read_json(graph_json)
+    rows = refinement.tau_brackets(g["eigenvalues"], _records(certs), io.read_records(bound),
+                                   graph, kp, kd, variant, bracket, certification, search,
+                                   progress=log.info)
+    _write_brackets(table, rows, start)
+
+
+def _write_brackets(table, rows, start):
+    _write(table, _ordered(rows))
+    counts = {k: sum(r["refined"] == k for r in rows) for k in refinement.REFINED}
+    log.info("%d brackets (%s) in %.2f s", len(rows),
+             ", ".join(f"{v} {k}" for k, v in counts.items()), time.perf_counter() - start)
+
+
+def curve_brackets_table(*, tables, table):
+    import pandas as pd
+
+    frames = [pd.read_csv(p, dtype={"worst_sequence": str}) for p in tables]
+    io.write_csv(table, pd.concat(frames, ignore_index=True)[refinement.BRACKET_COLUMNS])
+    log.info("%d brackets from %d variants", sum(len(f) for f in frames), len(frames))
+
+
+def _records(paths):
+    return [r for p in paths for r in io.read_records(p)]
+
+
+def _ordered(rows):
+    import pandas as pd
+
+    return [dict(zip(refinement.BRACKET_COLUMNS, r, strict=True))
+            for r in pd.DataFrame(rows)[refinement.BRACKET_COLUMNS].itertuples(index=False)]
+
+
+def curve_figures(*, lam, lam_bound, tau, tau_bound, bracket_table, alpha_vs_lambda,
+                  alpha_vs_tau_bar, brackets, title_lambda, title_tau, style):
     import pandas as pd
 
     from sdconsensus.output import figures  # matplotlib only in the jobs that draw
@@ -60,5 +106,6 @@ def curve_figures(*, lam, lam_bound, tau, tau_bound, alpha_vs_lambda, alpha_vs_t
     figures.curve_figure(*curves["tau_bar"], "tau_bar",
                          r"maximal sampling interval $\bar\tau$ (s)", title_tau,
                          alpha_vs_tau_bar, style)
-    figures.bracket_figure(curves, brackets, style)
+    figures.bracket_figure(pd.read_csv(bracket_table, dtype={"worst_sequence": str}),
+                           brackets, style)
     log.info("curves drawn")

@@ -7,10 +7,10 @@ from sdconsensus.analysis import design as design_lib
 from sdconsensus.stages import figure_pairs, log
 
 
-def design(*, graph_json, json, design, certification, search, graph, variant):
+def design(*, graph_json, json, design, certification, search, bracket, graph, variant):
     g = io.read_json(graph_json)
     res = design_lib.design_gains(g["eigenvalues"], variant, design, certification, search,
-                                  progress=log.info)
+                                  progress=log.info, bracket=bracket)
     # the wall time goes to the log, not the record, so that reruns give identical files
     record = dict(res.to_dict(), graph=g["name"])
     record.pop("wall_time", None)
@@ -19,6 +19,8 @@ def design(*, graph_json, json, design, certification, search, graph, variant):
              graph, variant, res.kp, res.kd, res.alpha, list(design.compare or []),
              None if res.compare is None else res.compare.alpha, res.n_evaluations,
              res.wall_time)
+    log.info("tight footing: design %s, compare %s, speed-up %s", res.tight,
+             res.compare_tight, res.tight_speedup)
 
 
 def design_table(*, designs, tables_out, figures, style):

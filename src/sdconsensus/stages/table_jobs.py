@@ -3,23 +3,27 @@
 from __future__ import annotations
 
 from sdconsensus import io
+from sdconsensus.analysis import refinement
 from sdconsensus.output import tables as tables_lib
 from sdconsensus.stages import log
 
 
-def tables(*, certificates, bounds, modes, network, brackets, bracket):
+def tables(*, certificates, bounds, modes, network, brackets, bracket, certification, search):
     certs = [r for p in certificates for r in io.read_records(p)]
     bnds = [r for p in bounds for r in io.read_records(p)]
     summaries = tables_lib.summaries(certs, bnds, bracket.soundness_tol)
     tables_lib.write_tables(tables_lib.modes_frame(summaries), modes)
     frame = tables_lib.certificates_frame(summaries)
     tables_lib.write_tables(frame, network)
-    br = tables_lib.brackets_frame(summaries)
+    br = tables_lib.brackets_frame(
+        summaries, lambda rows: refinement.refine_table(rows, bracket, certification, search,
+                                                         progress=log.info))
     tables_lib.write_tables(br, brackets)
     for r in br[br["scope"] == "network"].to_dict("records"):
-        log.info("%s kp=%g kd=%g tau_bar=%g %s: the true rate lies in [%s, %.6f] (%s)",
-                 r["graph"], r["kp"], r["kd"], r["tau_bar"], r["variant"], r["lower"],
-                 r["upper"], r["lower_method"])
+        log.info("%s kp=%g kd=%g tau_bar=%g %s: the true rate lies in [%s, %.6f] (%s, "
+                 "width %s, refined %s)", r["graph"], r["kp"], r["kd"], r["tau_bar"],
+                 r["variant"], r["lower"], r["upper"], r["lower_method"], r["width"],
+                 r["refined"])
     for r in frame.to_dict("records"):
         alpha = "none" if r["alpha"] != r["alpha"] or r["alpha"] is None else f"{r['alpha']:.6f}"
         log.info("%s kp=%g kd=%g tau_bar=%g %-8s %-7s alpha=%s bound=%.6f valid=%s "
