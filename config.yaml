@@ -144,6 +144,7 @@ design:
   grid: [9, 9]
   tol: 1.0e-4
   compare: [1.0, 2.0]
+  widen: 1           # an optimum on the box's edge widens the box tenfold there, once
 
 figures:
   width: 6.4   # in

@@ -120,6 +120,8 @@ DOMAINS = {
     "design_restarts": Domain(0, 50, "", "restarts of the refinement per start",
                               integer=True),
     "design_min_step": Domain(1e-6, 1.0, "", "refinement step in ln(gain)"),
+    "design_widen": Domain(0, 4, "", "tenfold widenings of the design box (each costs a "
+                           "refinement)", integer=True),
     "design_evaluations": Domain(0, 100000, "", "gain points certified by the refinement",
                                  integer=True),
 }

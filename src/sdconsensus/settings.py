@@ -339,6 +339,9 @@ class DesignSettings(Settings):
         Refinement starts, restarts per start, and its budget of certified points.
     min_step : float
         Smallest refinement step in ``ln k``.
+    widen : int
+        Times an optimum on the box's edge widens the box tenfold on that side (within
+        the gains' domain) and the refinement continues from it.
     """
 
     tau_bar: float = setting("design", "tau_bar", default=1.0, domain="tau_bar")
@@ -353,6 +356,7 @@ class DesignSettings(Settings):
     min_step: float = setting(default=2e-3, domain="design_min_step")
     max_evaluations: int = setting(default=400,
                                    domain="design_evaluations")
+    widen: int = setting("design", "widen", default=1, domain="design_widen", flag="")
 
     def check(self):
         from sdconsensus.families import check_valid_methods

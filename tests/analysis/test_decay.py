@@ -58,7 +58,12 @@ def test_periodic_fit_taken_apart_reproduces_the_simulated_fit():
     sp = graphs.spectrum(g.adjacency)
     seed, runs, horizon = 20140601, 2, 60.0
     ev = EvidenceSettings(runs=runs, seed=seed, horizon=horizon, low=0.1, high=1.0)
-    rows = monte_carlo(g.adjacency, sp.pi, sp.eigenvalues, "full", ev, worst=(0.3, "1"))
+    lines = []
+    rows = monte_carlo(g.adjacency, sp.pi, sp.eigenvalues, "full", ev, worst=(0.3, "1"),
+                       progress=lines.append)
+    # one progress line per run, with that run's fitted rates
+    assert [line.split(":")[0] for line in lines] == ["run 1/2", "run 2/2"]
+    assert f"{rows[-1]['rate']:.4f}" in lines[-1]
     per = [r for r in rows if r["law"] == "periodic"]
     fit = periodic_fit_modes(g.adjacency, 1.0, 2.0, 1.0, "full", runs, seed,
                              per[0]["t_start"], per[0]["t_end"])

@@ -15,7 +15,12 @@ from sdconsensus import families, graphs, modes
 from sdconsensus.analysis import bounds, design
 from sdconsensus.analysis import mode_tables as certify
 from sdconsensus.analysis.network_rate import network_rate
-from sdconsensus.settings import CertificationSettings, DesignSettings, SearchSettings
+from sdconsensus.settings import (
+    BracketSettings,
+    CertificationSettings,
+    DesignSettings,
+    SearchSettings,
+)
 
 TOL = 1e-3
 TAU = 1.0
@@ -206,3 +211,39 @@ def test_both_gains_are_judged_on_the_tight_footing(result):
     assert result.tight_speedup == pytest.approx(t["lower"] / ct["lower"])
     # the cheap footing flatters the design: its speed-up shrinks once both are tight
     assert result.speedup > result.tight_speedup
+
+
+def test_an_optimum_on_the_box_edge_widens_the_box():
+    """The position-only protocol on [0.1, 10]²: the best grid point has k_p at the box's
+    top, so the box widens tenfold there and the refinement goes on beyond it."""
+    lines = []
+    res = design.design_gains("paper", "position",
+                              DesignSettings(tau_bar=TAU, methods="derived", grid=3,
+                                             max_evaluations=30, compare=None, widen=1),
+                              CertificationSettings(tol=1e-2), SearchSettings(n_grid=50),
+                              progress=lines.append,
+                              bracket=BracketSettings(target=0.9))
+    assert res.widened == 1 and res.box[0] == (0.1, 100.0)
+    assert any("lies on the box's edge" in line for line in lines)
+    assert res.kp > 10.0  # beyond the first box, and certified there
+    again = network_rate("paper", res.kp, res.kd, TAU, "position", "derived",
+                         CertificationSettings(tol=1e-2))
+    assert again.alpha == pytest.approx(res.alpha, abs=1e-12)
+    # without widening the optimum stays on the edge, and the row says so
+    edge = design.design_gains("paper", "position",
+                               DesignSettings(tau_bar=TAU, methods="derived", grid=3,
+                                              max_evaluations=30, compare=None, widen=0),
+                               CertificationSettings(tol=1e-2), SearchSettings(n_grid=50),
+                               bracket=BracketSettings(target=0.9))
+    assert edge.widened == 0 and edge.kp == pytest.approx(10.0)
+    assert design.table_row(edge.to_dict())["at_box_edge"] is True
+    assert res.alpha > edge.alpha
+
+
+def test_the_box_never_widens_beyond_the_gains_domain():
+    lo, hi = design.GAIN_LIMITS
+    assert design.edge_sides((10.0, 0.5), ((0.1, 10.0), (0.1, 10.0))) == [(0, 1)]
+    assert design.edge_sides((0.1, 10.0), ((0.1, 10.0), (0.1, 10.0))) == [(0, 0), (1, 1)]
+    assert design._widened([[0.1, 10.0], [0.1, 10.0]], [(0, 1), (1, 0)]) == [
+        [0.1, 100.0], [0.01, 10.0]]
+    assert design._widened([[1.0, hi], [lo, 1.0]], [(0, 1), (1, 0)]) == [[1.0, hi], [lo, 1.0]]

@@ -55,8 +55,12 @@ def test_experiment_attempts_the_certificate_only_on_small_graphs():
     adj = graphs.from_spec("ring:4").adjacency
     s = AsyncSettings(laws=("uniform",), runs=1, horizon=10.0, bound_starts=0,
                       certify_max_agents=3)
-    exp = asy.async_experiment(adj, "position", s, spec="ring:4")
+    lines = []
+    exp = asy.async_experiment(adj, "position", s, spec="ring:4", progress=lines.append)
     assert exp["certified"] is None and exp["certified_attempted"] is False
+    # progress: the Monte Carlo and the search, no certificate line (none attempted)
+    assert len(lines) == 2 and lines[0].startswith("1 Monte Carlo runs")
+    assert f"{exp['slowest_schedule_rate']:.6f}" in lines[1]
     assert [r["rate"] for r in exp["rows"]] == [
         r["rate"] for r in asy.async_monte_carlo(adj, "position", s, spec="ring:4")]
     # the slowest schedule found is periodic and no faster than the synchronous protocol at

@@ -485,6 +485,12 @@ properties:
         maxItems: 2
         items: {type: number}
         x-domain: gain
+      widen:
+        description: >
+          Times an optimum on the box's edge widens the box tenfold on that side (within
+          the gains' domain) and the refinement continues from it (0: never).
+        type: integer
+        x-domain: design_widen
   figures:
     type: object
     additionalProperties: false

@@ -91,7 +91,8 @@ def stored_worst_sequence(bounds_table, kp, kd, tau_bar):
 
 
 def monte_carlo(adj, pi, eigenvalues, variant, evidence: EvidenceSettings | None = None,
-                search: SearchSettings | None = None, worst=None, skip=FIT_SKIP):
+                search: SearchSettings | None = None, worst=None, skip=FIT_SKIP,
+                progress=None):
     """Empirical decay rates of the disagreement under three sampling laws.
 
     With the gains, τ̄, law bounds, runs, horizon and seed of ``evidence`` (default
@@ -100,7 +101,8 @@ def monte_carlo(adj, pi, eigenvalues, variant, evidence: EvidenceSettings | None
     smallest exact rate found by the bounds (``worst = (rate, sequence text)``, or else
     :func:`worst_network_sequence` with ``search``; long intervals and bursts of short
     ones), repeated.  Each run draws its own initial conditions (and, for ``uniform``,
-    its intervals) from ``numpy.random.default_rng([seed, run])``.
+    its intervals) from ``numpy.random.default_rng([seed, run])``; ``progress``
+    (optional) gets one line (str) per run.
 
     Returns
     -------
@@ -141,6 +143,9 @@ def monte_carlo(adj, pi, eigenvalues, variant, evidence: EvidenceSettings | None
             rows.append(dict(law=law, run=run, intervals=int(h.size),
                              sequence=worst_text if law == "worst" else "",
                              exact_rate=worst_rate if law == "worst" else np.nan, **fit))
+        if progress:
+            progress(f"run {run + 1}/{runs}: fitted rates "
+                     + ", ".join(f"{r['law']} {r['rate']:.4f}" for r in rows[-len(LAWS):]))
     return rows
 
 

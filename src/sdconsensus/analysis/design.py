@@ -116,6 +116,10 @@ class GainDesign:
         (:class:`refinement.Bracket`).
     tight_speedup : float or None
         ``tight["lower"] / compare_tight["lower"]``: the speed-up on the tight footing.
+    box : ((float, float), (float, float))
+        The final search box ``((kp_lo, kp_hi), (kd_lo, kd_hi))``.
+    widened : int
+        How often the box was widened because the optimum lay on its edge.
     """
 
     graph: str | None
@@ -145,6 +149,8 @@ class GainDesign:
     tight: dict | None = None
     compare_tight: dict | None = None
     tight_speedup: float | None = None
+    box: tuple | None = None
+    widened: int = 0
 
     def to_dict(self) -> dict:
         """JSON-ready: arrays as lists (NaN as ``None``), records as dicts."""
@@ -347,6 +353,46 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
                     break
         best = state["best"]
 
+    # 2b. an optimum on the box's edge: widen the box tenfold on that side, refine on
+    box_ranges, widened = [[kp_lo, kp_hi], [kd_lo, kd_hi]], 0
+    for _ in range(d.widen if d.refine else 0):
+        sides = [] if best is None else edge_sides((best.kp, best.kd), box_ranges)
+        if not sides:
+            break
+        new = _widened(box_ranges, sides)
+        if new == box_ranges:
+            say("the optimum lies on the box's edge at the gains' domain limit "
+                f"[{GAIN_LIMITS[0]:g}, {GAIN_LIMITS[1]:g}]: the box cannot widen")
+            break
+        box_ranges, widened = new, widened + 1
+        say(f"the optimum (kp = {best.kp:.5g}, kd = {best.kd:.5g}) lies on the box's edge: "
+            f"the box widens to kp in [{new[0][0]:g}, {new[0][1]:g}], kd in "
+            f"[{new[1][0]:g}, {new[1][1]:g}]")
+        state = {"best": best}
+
+        def on_wide(r):
+            if _better(r.alpha, state["best"].alpha):
+                state["best"] = r
+                path.append((r.kp, r.kd, r.alpha))
+
+        cell = np.log([kp_hi / kp_lo, kd_hi / kd_lo]) / (np.array([n_kp, n_kd]) - 1)
+        box = (np.log([new[0][0], new[1][0]]), np.log([new[0][1], new[1][1]]))
+        x, step = np.log([best.kp, best.kd]), 0.5 * cell
+        budget = ev.n_evaluations + d.max_evaluations
+        for _rnd in range(d.max_restarts + 1):
+            if ev.n_evaluations >= budget or step.max() < d.min_step:
+                break
+            runs += 1
+            before = state["best"].alpha
+            x = _nelder_mead(ev, x, step, box, d.min_step, tol, budget, on_wide)
+            say(f"refine {runs} (widened box): best {state['best'].alpha:.6g} at kp = "
+                f"{state['best'].kp:.5g}, kd = {state['best'].kd:.5g} "
+                f"({ev.n_evaluations} points)")
+            if not state["best"].alpha > before + 0.5 * tol:
+                break
+            step = 0.5 * step
+        best = state["best"]
+
     # 3. the comparison gains and the exact bounds
     cmp_rate = cmp_bound = None
     if cmp_gains is not None:
@@ -389,7 +435,28 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
         speedup=speedup, kp_grid=kp_grid, kd_grid=kd_grid, landscape=land, path=tuple(path),
         refine_runs=runs, n_evaluations=ev.n_evaluations, n_solves=ev.n_solves,
         solver_failures=ev.solver_failures, wall_time=wall, tight=tight,
-        compare_tight=cmp_tight, tight_speedup=tight_speedup)
+        compare_tight=cmp_tight, tight_speedup=tight_speedup,
+        box=tuple(tuple(float(v) for v in r) for r in box_ranges), widened=widened)
+
+
+#: the gains' domain (:data:`domains.DOMAINS`): a box never widens beyond it
+GAIN_LIMITS = (domains.DOMAINS["gain"].lo, domains.DOMAINS["gain"].hi)
+
+
+def edge_sides(gains, ranges, rel=0.01):
+    """``(gain index, 0 for the low end / 1 for the high end)`` of every box edge the
+    gains lie on (within ``rel`` in ``ln k``)."""
+    return [(g, side) for g, (v, ends) in enumerate(zip(gains, ranges, strict=True))
+            for side, e in enumerate(ends) if abs(math.log(v / e)) < rel]
+
+
+def _widened(ranges, sides):
+    """The box ``ranges`` widened tenfold on ``sides``, within :data:`GAIN_LIMITS`."""
+    new = [list(r) for r in ranges]
+    for g, side in sides:
+        new[g][side] = (min(new[g][side] * 10.0, GAIN_LIMITS[1]) if side
+                        else max(new[g][side] / 10.0, GAIN_LIMITS[0]))
+    return new
 
 
 def _tight(ev, rate: NetworkRate, bound: NetworkBound, bracket, certification, search):
@@ -423,14 +490,13 @@ def table_row(record) -> dict:
                 tight_method=tight.get("lower_method"), tight_width=tight.get("width"),
                 compare_tight_alpha=ct.get("lower"),
                 compare_tight_method=ct.get("lower_method"),
-                tight_speedup=record.get("tight_speedup"))
+                tight_speedup=record.get("tight_speedup"), widened=record.get("widened", 0))
 
 
 def _at_edge(record):
-    """Whether the designed gains lie on the search box's boundary (within 1 %)."""
+    """Whether the designed gains lie on the final search box's boundary (within 1 %)."""
     if record["kp"] is None:
         return None
-    kp, kd = record["kp_grid"], record["kd_grid"]
-    return bool(any(abs(math.log(v / e)) < 0.01 for v, ends in
-                    ((record["kp"], (kp[0], kp[-1])), (record["kd"], (kd[0], kd[-1])))
-                    for e in ends))
+    box = record.get("box") or ((record["kp_grid"][0], record["kp_grid"][-1]),
+                                (record["kd_grid"][0], record["kd_grid"][-1]))
+    return bool(edge_sides((record["kp"], record["kd"]), box))

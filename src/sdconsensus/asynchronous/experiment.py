@@ -80,7 +80,7 @@ def async_monte_carlo(adj, variant: str, settings: AsyncSettings | None = None,
 
 
 def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
-                     spec: str = "") -> dict:
+                     spec: str = "", progress=None) -> dict:
     """What the pipeline and the CLI report for one graph and variant.
 
     The Monte Carlo runs of :func:`async_monte_carlo`, the slowest periodic asynchronous
@@ -93,16 +93,27 @@ def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
     -------
     dict with ``rows`` (the runs), ``slowest_schedule_rate`` (1/s),
     ``slowest_schedule_period`` (s), ``certified`` (1/s, or None) and
-    ``certified_attempted``
+    ``certified_attempted``; ``progress`` (optional) gets one line (str) per stage
     """
+    import time
+
     s = AsyncSettings() if settings is None else settings
+    say = progress or (lambda line: None)
     certify = s.certify and np.asarray(adj).shape[0] <= s.certify_max_agents
+    t0 = time.perf_counter()
     rows = async_monte_carlo(adj, variant, s, spec=spec)
+    say(f"{len(rows)} Monte Carlo runs in {time.perf_counter() - t0:.1f} s")
+    t0 = time.perf_counter()
     bound = async_upper_bound(adj, s.kp, s.kd, variant, s.tau_bar,
                               np.random.default_rng([s.seed, 1]), starts=s.bound_starts,
                               key="disagreement_rate")
+    say(f"slowest-schedule search: {bound['rate']:.6f} 1/s after {bound['evaluations']} "
+        f"schedules, {time.perf_counter() - t0:.1f} s")
+    t0 = time.perf_counter()
     cert = certify_async(adj, s.kp, s.kd, variant, s.tau_bar, tol=s.tol).alpha if certify \
         else None
+    if certify:
+        say(f"certificate: {cert} 1/s in {time.perf_counter() - t0:.1f} s")
     return dict(rows=rows, slowest_schedule_rate=float(bound["rate"]),
                 slowest_schedule_period=float(bound["period"]), certified=cert,
                 certified_attempted=bool(certify), evaluations=int(bound["evaluations"]))

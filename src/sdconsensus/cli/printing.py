@@ -217,6 +217,28 @@ def print_design(rec, seconds):
           f"{_num((rec['compare_bound'] or {}).get('upper_bound'), d)} 1/s")
     if rec["speedup"] is not None:
         print(f"certified speed-up: {rec['speedup']:.3f}x")
+    for name, t in (("designed", rec.get("tight")), ("compared", rec.get("compare_tight"))):
+        if t:
+            print(f"tight footing, {name} gains: the true rate lies in "
+                  f"[{_num(t['lower'], 4)}, {_num(t['upper'], 4)}] 1/s ({t['lower_method']}, "
+                  f"refined: {t['refined']})")
+    if rec.get("tight_speedup") is not None:
+        print(f"speed-up on the tight footing: {rec['tight_speedup']:.3f}x"
+              + ("  (the designed gains are slower in truth)" if rec["tight_speedup"] < 1
+                 else ""))
+    box = rec.get("box")
+    if box and rec["kp"] is not None:
+        from sdconsensus.analysis.design import edge_sides
+
+        widened = rec.get("widened", 0)
+        note = f", widened {widened}x" if widened else ""
+        if edge_sides((rec["kp"], rec["kd"]), box):
+            print(f"the designed gains lie on the edge of the search box kp in "
+                  f"[{box[0][0]:g}, {box[0][1]:g}], kd in [{box[1][0]:g}, {box[1][1]:g}]"
+                  f"{note}: larger or smaller gains may do better")
+        elif widened:
+            print(f"the search box was widened {widened}x to kp in [{box[0][0]:g}, "
+                  f"{box[0][1]:g}], kd in [{box[1][0]:g}, {box[1][1]:g}]")
     print(f"{rec['n_evaluations']} gain points, {rec['n_solves']} solves, "
           f"{rec['solver_failures']} solver failures, {seconds:.1f} s")
 

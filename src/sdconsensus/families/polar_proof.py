@@ -175,6 +175,7 @@ class _Evaluator:
         self.S = float(np.abs(self.coef).sum())
         self.nA = float(np.linalg.norm(A, 2)) * (1 + 1e-12)
         self._node = {}
+        self._rows = {}  # (h, θ resolution) -> (V row, error row): cells share their ends
 
     def nodes(self, hs):
         """Per h: Φ in floating point, the rigorous bound on its error, and the norms."""
@@ -193,6 +194,17 @@ class _Evaluator:
 
     def p(self, theta):
         return basis(theta, self.order) @ self.coef
+
+    def grid_values(self, hs, n):
+        """:meth:`values` on the θ grid ``π·(0..n)/n``, each ``(h, n)`` row computed once
+        (the verification's cells share their ends, and split cells keep them)."""
+        missing = sorted({float(h) for h in hs if (float(h), n) not in self._rows})
+        if missing:
+            V, err = self.values(missing, np.pi * np.arange(n + 1) / n)
+            for h, v, e in zip(missing, V, err, strict=True):
+                self._rows[(h, n)] = (v, e)
+        rows = [self._rows[(float(h), n)] for h in hs]
+        return np.stack([r[0] for r in rows]), np.stack([r[1] for r in rows])
 
     def values(self, hs, theta):
         """``V(Φ(h)u_θ)`` on the grid hs × θ and its error bound, shapes (nh, nθ)."""
@@ -364,7 +376,7 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
         d0, d1, d2, xi = _segment_norm_bounds(ev, lo, hi)
         thn = np.pi * np.arange(n + 1) / n
         hs = np.concatenate([lo, hi])
-        V, err = ev.values(hs, thn)
+        V, err = ev.grid_values(hs, n)
         Vu = V + err
         pth = ev.p(thn)
         k = lo.size

@@ -24,7 +24,7 @@ def asynchronous(*, graph_json, table, json, npz, asynchronous, graph, variant):
     g = io.read_json(graph_json)
     adj = np.array(g["adjacency"], float)
     start = time.perf_counter()
-    exp = async_experiment(adj, variant, s, spec=g["name"])
+    exp = async_experiment(adj, variant, s, spec=g["name"], progress=log.info)
     attempt = exp["certified_attempted"]
     df = pd.DataFrame(exp["rows"]).assign(graph=g["name"], kp=kp, kd=kd, tau_bar=tau_bar,
                                           variant=variant)

@@ -27,7 +27,8 @@ def decay(*, graph_json, bounds_table, table, evidence, search, graph, variant):
         log.info("no stored bound for kp=%g kd=%g tau_bar=%g: searching the worst sequence",
                  kp, kd, tau_bar)
     rows = decay_lib.monte_carlo(np.array(g["adjacency"], float), np.array(g["pi"]),
-                                 g["eigenvalues"], variant, evidence, search, worst=worst)
+                                 g["eigenvalues"], variant, evidence, search, worst=worst,
+                                 progress=log.info)
     df = pd.DataFrame(rows).assign(graph=g["name"], kp=kp, kd=kd, tau_bar=tau_bar,
                                    variant=variant)
     io.write_csv(table, df)
