@@ -69,5 +69,7 @@ def test_the_slowest_sequence_is_named_from_the_data():
     assert report._sequence_phrase("1", 1.0) == r"constant sampling at $\bar\tau$"
     assert report._sequence_phrase("0.5", 1.0) == r"constant sampling at $h=0.5$\,s"
     assert "continuous-time" in report._sequence_phrase("0", 1.0)
+    assert report.method_phrase("polar:16") == "polar (order 16, refined)"
+    assert report.method_phrase("lifted") == "lifted"
     phrase = report._sequence_phrase("1*3;0.001*2941;0.21875", 1.0)
     assert phrase.startswith("not constant sampling") and "2941" in phrase

@@ -75,6 +75,9 @@ def test_curve_and_bracket_figures_fit(drawn):
     figures.bracket_figure(br, [])
     for _fig, problems in drawn:
         assert problems == []
+    figures.curve_figure(certs, bnds, "lambda", r"mode eigenvalue $\lambda$", "t", [],
+                         refined=br[br["curve"] == "lambda"])
+    assert "polar (refinement, best valid)" in _texts(drawn[2][0])
     legend = _texts(drawn[1][0])
     assert "refined: polar certificate" in legend
     assert "target width not reached (budget spent)" in legend

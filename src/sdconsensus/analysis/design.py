@@ -370,7 +370,7 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
             f"[{new[1][0]:g}, {new[1][1]:g}]")
         state = {"best": best}
 
-        def on_wide(r):
+        def on_wide(r, state=state):
             if _better(r.alpha, state["best"].alpha):
                 state["best"] = r
                 path.append((r.kp, r.kd, r.alpha))

@@ -121,7 +121,7 @@ def macros(certs, modes, decay, consensus, eigenvalues, brackets=None, claims=No
             vals[f"bracketLo{tag}"] = f(r["lower"])
             vals[f"bracketHi{tag}"] = f(r["upper"])
             vals[f"bracketWidth{tag}"] = f"{100 * r['width']:.2g}"
-            vals[f"bracketMethod{tag}"] = str(r["lower_method"])
+            vals[f"bracketMethod{tag}"] = method_phrase(r["lower_method"])
             vals[f"worstSequence{tag}"] = tex_sequence(r["worst_sequence"])
             vals[f"worstSource{tag}"] = _sequence_phrase(r["worst_sequence"], r["tau_bar"])
     if claims is not None:
@@ -227,6 +227,13 @@ def _fit_macros(fit, d):
         "fitLongMax": tex_fixed(max(r["long_rate"] for r in runs), d),
         "fitLongEnd": f"{fit['long_end']:g}",
     }
+
+
+def method_phrase(method) -> str:
+    """How the article names a bracket's lower method: ``polar:8`` (a refinement's polar
+    certificate of order 8) as ``polar (order 8, refined)``."""
+    name, _, order = str(method).partition(":")
+    return f"{name} (order {order}, refined)" if order else name
 
 
 def _sequence_phrase(text, tau_bar):

@@ -105,7 +105,7 @@ def graph_figure(adjacency, title, paths, seed=0, style=None):
     save(fig, paths, s["dpi"])
 
 
-def curve_figure(certs, bounds, x, xlabel, title, paths, style=None):
+def curve_figure(certs, bounds, x, xlabel, title, paths, style=None, refined=None):
     """Certified α of each method against ``x``, with the exact upper bound, per variant.
 
     Parameters
@@ -114,6 +114,10 @@ def curve_figure(certs, bounds, x, xlabel, title, paths, style=None):
     bounds : DataFrame with columns ``variant, x, upper_bound``
     x : str
         Column of the horizontal axis (``lambda`` or ``tau_bar``).
+    refined : DataFrame, optional
+        The curve's brackets (``results/curves/brackets.csv`` rows: ``variant, x, lower,
+        lower_method, upper``): their upper side is drawn as the bound, and the polar
+        certificates of the refinement as points.
     """
     s = apply_style(style)
     variants = present_variants(certs["variant"])
@@ -122,6 +126,13 @@ def curve_figure(certs, bounds, x, xlabel, title, paths, style=None):
                              layout="constrained")
     for ax, variant in zip(axes[:, 0], variants, strict=True):
         b = bounds[bounds["variant"] == variant].sort_values(x)
+        if refined is not None:
+            r = refined[refined["variant"] == variant].sort_values(x)
+            if len(r):
+                b = r.rename(columns={"upper": "upper_bound"})
+                polar = r["lower_method"].astype(str).str.startswith("polar:")
+                ax.plot(r.loc[polar, x], r.loc[polar, "lower"], "o", ms=2.6, color="tab:green",
+                        label="polar (refinement, best valid)")
         ax.plot(b[x], b["upper_bound"], color="k", lw=1.4, label="best upper bound")
         for method, grp in certs[certs["variant"] == variant].groupby("method", sort=True):
             g = grp.sort_values(x)

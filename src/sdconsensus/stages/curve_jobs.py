@@ -101,11 +101,12 @@ def curve_figures(*, lam, lam_bound, tau, tau_bound, bracket_table, alpha_vs_lam
         return pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)
 
     curves = {"lambda": (cat(lam), cat(lam_bound)), "tau_bar": (cat(tau), cat(tau_bound))}
+    br = pd.read_csv(bracket_table, dtype={"worst_sequence": str})
     figures.curve_figure(*curves["lambda"], "lambda", r"mode eigenvalue $\lambda$",
-                         title_lambda, alpha_vs_lambda, style)
+                         title_lambda, alpha_vs_lambda, style,
+                         refined=br[br["curve"] == "lambda"])
     figures.curve_figure(*curves["tau_bar"], "tau_bar",
                          r"maximal sampling interval $\bar\tau$ (s)", title_tau,
-                         alpha_vs_tau_bar, style)
-    figures.bracket_figure(pd.read_csv(bracket_table, dtype={"worst_sequence": str}),
-                           brackets, style)
+                         alpha_vs_tau_bar, style, refined=br[br["curve"] == "tau_bar"])
+    figures.bracket_figure(br, brackets, style)
     log.info("curves drawn")
