@@ -103,3 +103,25 @@ def test_decay_table_is_sorted_and_has_its_columns():
     assert list(df.columns) == DECAY_COLUMNS  # the extra column is dropped
     assert list(zip(df["variant"], df["law"], df["run"], strict=True))[:3] == [
         ("full", "uniform", 0), ("full", "uniform", 1), ("full", "worst", 0)]
+
+
+def test_the_limit_h_to_0_is_replayed_as_a_sequence_with_its_own_rate():
+    """A stored worst sequence ``0`` (the limit h -> 0) is no sequence: the Monte Carlo
+    replays constant sampling at tau_bar/1000 and reports that sequence's exact rate."""
+    from sdconsensus import graphs
+    from sdconsensus.analysis import bounds
+    from sdconsensus.modes import distinct_modes, mode_parameter, system_matrices
+
+    g = graphs.from_spec("paper")
+    sp = graphs.spectrum(g.adjacency)
+    ev = EvidenceSettings(runs=1, horizon=10.0, low=0.1, high=1.0)
+    rows = monte_carlo(g.adjacency, sp.pi, sp.eigenvalues, "self_sampled_position", ev,
+                       worst=(0.2103863, "0"))
+    worst = [r for r in rows if r["law"] == "worst"][0]
+    assert worst["sequence"] == "0.001" and worst["intervals"] >= 10000
+    A, B = system_matrices(1.0, 2.0, "self_sampled_position")
+    lams, _ = distinct_modes(sp.eigenvalues)
+    want = min(bounds.sequence_rate(A, mode_parameter("self_sampled_position", x) * B, [1e-3])
+               for x in lams)
+    assert worst["exact_rate"] == pytest.approx(want, abs=1e-12)
+    assert want > 0.2103863  # just above the limit it stands for

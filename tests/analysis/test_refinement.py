@@ -124,3 +124,26 @@ def test_lambda_brackets_take_the_best_valid_method():
     assert rows[0]["lower"] == 0.2651 and rows[0]["lower_method"] == "lifted"
     assert rows[0]["curve"] == "lambda" and rows[0]["graph"] is None
     assert rows[0]["refined"] == "no"
+
+
+def test_a_certificate_above_the_bound_is_no_lower_side():
+    certs = [{"method": "lifted", "lambda": LAM2, "alpha": 0.31},
+             {"method": "derived", "lambda": LAM2, "alpha": 0.14}]
+    bnds = [{"lambda": LAM2, "upper_bound": 0.29615, "worst_sequence": "1"}]
+    rows = refinement.lambda_brackets(certs, bnds, 1.0, 2.0, 1.0, "full",
+                                      BracketSettings(target=0.9))
+    assert rows[0]["lower"] == 0.14 and rows[0]["lower_method"] == "derived"
+    # a bracket handed over with its lower side above the upper one is flagged
+    bad = refinement.refine_mode(A, B, LAM2, 1.0, refinement.Bracket(0.31, "x", 0.3, "1"),
+                                 0.9)
+    assert bad.refined == "inconsistent"
+
+
+def test_an_order_that_does_not_raise_the_lower_side_stalls_the_climb():
+    """Started from a lower side no polar certificate of order 8 reaches (just below the
+    bound), the climb stops there instead of spending orders 16.. on it."""
+    start = refinement.Bracket(0.2960, "x", 0.29615, "1")
+    out = refinement.refine_mode(A, B, LAM2, 1.0, start, 1e-4,
+                                 BracketSettings(max_order=16, search_length=2,
+                                                 search_starts=1))
+    assert out.refined == "stalled" and out.lower == 0.2960 and out.lower_method == "x"

@@ -386,8 +386,10 @@ def max_tau_bar_search(A, Bd, alpha=0.0, search: SearchSettings | None = None,
     valid there.  Bisection on τ̄, between 0 and the constant-sampling limit
     (:func:`max_tau_bar_bound`), runs :func:`mode_upper_bound` with ``search`` at each
     τ̄; a τ̄ where a sequence below ``alpha`` is found is replaced by that sequence's
-    longest interval.  Every reported τ̄ is thus the longest interval of a stored
-    sequence whose exact rate is below ``alpha``.
+    longest interval.  The reported τ̄ is thus the longest interval of a stored sequence
+    whose exact rate is below ``alpha`` or, when the search finds none below the
+    constant-sampling limit, that limit itself (the root of ``r(h) = alpha``, to
+    ``1e-12 h_max``, where the stored constant sequence decays at ``alpha`` to round-off).
 
     Parameters
     ----------

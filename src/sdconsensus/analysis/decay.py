@@ -11,7 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from sdconsensus.analysis.bounds import mode_upper_bound, parse_sequence
+from sdconsensus.analysis.bounds import (
+    format_sequence,
+    mode_upper_bound,
+    parse_sequence,
+    sequence_rate,
+)
 from sdconsensus.graphs import spectrum
 from sdconsensus.modes import distinct_modes, interval_map, mode_parameter, system_matrices
 from sdconsensus.settings import EvidenceSettings, SearchSettings
@@ -117,8 +122,14 @@ def monte_carlo(adj, pi, eigenvalues, variant, evidence: EvidenceSettings | None
     worst_rate, worst_text = worst
     worst_seq = parse_sequence(worst_text)
     if not worst_seq.sum() > 0:
-        # the limit h → 0 is no sequence: it is replayed by constant sampling at τ̄/1000
+        # the limit h → 0 is no sequence: it is replayed by constant sampling at τ̄/1000,
+        # and the rows report that sequence and its own exact rate
         worst_seq = np.array([tau_bar / 1000.0])
+        worst_text = format_sequence(worst_seq)
+        A, B = system_matrices(kp, kd, variant)
+        lams, _ = distinct_modes(eigenvalues)
+        worst_rate = min(sequence_rate(A, mode_parameter(variant, lam) * B, worst_seq)
+                         for lam in lams)
     rows = []
     n = len(pi)
     for run in range(runs):

@@ -464,8 +464,10 @@ def _tight(ev, rate: NetworkRate, bound: NetworkBound, bracket, certification, s
     from sdconsensus.modes import system_matrices
 
     A, B = system_matrices(rate.kp, rate.kd, ev.variant)
-    start = refinement.Bracket(rate.alpha, rate.binding_method, bound.upper_bound,
-                               bound.worst_sequence)
+    # a certificate above the bound is no result: the tight bracket starts without it
+    ok = mode_tables.is_consistent(rate.alpha, bound.upper_bound, bracket.soundness_tol)
+    start = refinement.Bracket(rate.alpha if ok else None, rate.binding_method if ok else None,
+                               bound.upper_bound, bound.worst_sequence)
     res, _ = refinement.refine_network(A, B, ev.params, ev.lams, ev.tau_bar, start,
                                        bracket.target, bracket, certification, search)
     return {"lower": res.lower, "lower_method": res.lower_method, "upper": res.upper,

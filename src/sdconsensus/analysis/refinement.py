@@ -13,11 +13,13 @@ in this order, and stops as soon as the target is met:
    of a quarter of the target width.
 
 Every row says what happened (``refined``): ``no`` (the cheap bracket met the target),
-``met`` (refined until it did), ``budget`` (the budget was spent first: the row keeps
-the best bracket reached) or ``floor`` (not refined: the upper bound lies below
-``min_rate``, where a relative width says little and, below zero, nothing can be
-certified).  Only the budget is fixed, never a time, so that the same
-config gives the same rows.
+``met`` (refined until it did), ``budget`` (every order up to ``max_order`` was tried
+first: the row keeps the best bracket reached), ``stalled`` (an order did not raise the
+lower side, so the higher ones were not tried), ``floor`` (not refined: the upper bound
+lies below ``min_rate``, where a relative width says little and, below zero, nothing can
+be certified) or ``inconsistent`` (a certificate above the bound by more than
+``soundness_tol``: a defect, shown rather than hidden).  Only the budget is fixed, never
+a time, so that the same config gives the same rows.
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ log = logging.getLogger(__name__)
 #: the polar orders the refinement climbs, up to ``BracketSettings.max_order``
 ORDERS = (8, 16, 24, 32)
 #: what a bracket's ``refined`` column may say (see the module docstring)
-REFINED = ("no", "met", "budget", "floor")
+REFINED = ("no", "met", "budget", "stalled", "floor", "inconsistent")
 #: the verification tolerance of a refinement's polar certificate lies in this range (1/s)
 VERIFY_TOL = (2e-5, 1e-3)
 
@@ -131,17 +133,18 @@ def refine_mode(A, B, factor, tau_bar, start: Bracket, target,
     """
     b = BracketSettings() if bracket is None else bracket
     c = CertificationSettings() if certification is None else certification
-    s = SearchSettings(h_min=c.h_min) if search is None else search
+    s = SearchSettings.matching(c, search)
     out = dataclasses.replace(start, refined="no")
     if out.meets(target):
-        return out
+        return _judged(out, b)
     if not out.upper >= b.min_rate:
         out.refined = "floor"
         return out
     Bd = float(factor) * np.asarray(B, float)
     r = bounds.mode_upper_bound(A, Bd, tau_bar, _search(s, b))
     out.lower_upper(r["upper_bound"], r["worst_sequence"])
-    for k in orders(b.max_order):
+    ladder, stalled = orders(b.max_order), False
+    for i, k in enumerate(ladder):
         if out.meets(target):
             break
         tol = verify_tol(target, out.upper)
@@ -151,11 +154,20 @@ def refine_mode(A, B, factor, tau_bar, start: Bracket, target,
             alpha_min=0.0 if out.lower is None else out.lower)
         raised = res.alpha is not None and (out.lower is None or res.alpha > out.lower)
         out.raise_lower(res.alpha, f"polar:{k}")
-        if not raised:
+        if not raised and i + 1 < len(ladder):
             # a higher order proves more only where this one came close: where it fell
-            # short of the cheap certificate, the budget is not spent on it
+            # short of the bracket's lower side, the rest of the budget is not spent
+            stalled = True
             break
-    out.refined = "met" if out.meets(target) else "budget"
+    out.refined = "met" if out.meets(target) else ("stalled" if stalled else "budget")
+    return _judged(out, b)
+
+
+def _judged(out: Bracket, bracket: BracketSettings) -> Bracket:
+    """``out``, labelled ``inconsistent`` if its lower side exceeds its upper side by
+    more than the soundness tolerance."""
+    if out.lower is not None and out.lower > out.upper + bracket.soundness_tol:
+        out.refined = "inconsistent"
     return out
 
 
@@ -177,10 +189,10 @@ def refine_network(A, B, factors, lambdas, tau_bar, start: Bracket, target,
     """
     b = BracketSettings() if bracket is None else bracket
     c = CertificationSettings() if certification is None else certification
-    s = SearchSettings(h_min=c.h_min) if search is None else search
+    s = SearchSettings.matching(c, search)
     out = dataclasses.replace(start, refined="no")
     if out.meets(target):
-        return out, None
+        return _judged(out, b), None
     if not out.upper >= b.min_rate:
         out.refined = "floor"
         return out, None
@@ -189,8 +201,8 @@ def refine_network(A, B, factors, lambdas, tau_bar, start: Bracket, target,
         r = bounds.mode_upper_bound(A, float(f) * np.asarray(B, float), tau_bar, _search(s, b))
         uppers.append(r["upper_bound"])
         out.lower_upper(r["upper_bound"], r["worst_sequence"])
-    binding = None
-    for k in orders(b.max_order):
+    binding, ladder, stalled = None, orders(b.max_order), False
+    for i, k in enumerate(ladder):
         if out.meets(target):
             break
         tol = verify_tol(target, out.upper)
@@ -198,16 +210,20 @@ def refine_network(A, B, factors, lambdas, tau_bar, start: Bracket, target,
         alpha, lam = mode_tables.network_max_alpha(fam, list(lambdas), uppers, tol,
                                                    factors=list(factors))
         if not (alpha is not None and (out.lower is None or alpha > out.lower)):
-            break  # as for a single mode: no higher order where this one fell short
+            # as for a single mode: no higher order where this one fell short
+            stalled = i + 1 < len(ladder)
+            break
         binding = lam
         out.raise_lower(alpha, f"polar:{k}")
-    out.refined = "met" if out.meets(target) else "budget"
-    return out, binding
+    out.refined = "met" if out.meets(target) else ("stalled" if stalled else "budget")
+    return _judged(out, b), binding
 
 
 # -- the curves' brackets ----------------------------------------------------------
-def _best_valid(rows, key):
-    """Per value of ``key``: (best valid α, its method, its row) over the methods' rows."""
+def _best_valid(rows, key, uppers, soundness_tol):
+    """Per value of ``key``: (best valid α, its method, its row) over the methods' rows,
+    among the certificates consistent with that point's bound ``uppers[key]`` (as the
+    tables' ``best_alpha``)."""
     from sdconsensus import families
 
     best = {}
@@ -216,6 +232,10 @@ def _best_valid(rows, key):
         if not families.is_valid(r["method"]) or a is None or not np.isfinite(a):
             continue
         k = float(r[key])
+        if k in uppers and a > uppers[k] + soundness_tol:
+            log.warning("%s = %g: %s certifies %g above the bound %g; not a result", key, k,
+                        r["method"], a, uppers[k])
+            continue
         if k not in best or a > best[k][0]:
             best[k] = (float(a), r["method"], r)
     return best
@@ -238,7 +258,9 @@ def lambda_brackets(cert_rows, bound_rows, kp, kd, tau_bar, variant,
 
     b = BracketSettings() if bracket is None else bracket
     A, B = system_matrices(kp, kd, variant)
-    best = _best_valid(cert_rows, "lambda")
+    best = _best_valid(cert_rows, "lambda",
+                       {float(r["lambda"]): float(r["upper_bound"]) for r in bound_rows},
+                       b.soundness_tol)
     out = []
     for i, r in enumerate(sorted(bound_rows, key=lambda r: r["lambda"]), 1):
         lam = float(r["lambda"])
@@ -276,7 +298,9 @@ def tau_brackets(eigenvalues, cert_rows, bound_rows, graph, kp, kd, variant,
     lams, _ = distinct_modes(eigenvalues)
     A, B = system_matrices(kp, kd, variant)
     factors = mode_parameter(variant, lams)
-    best = _best_valid(cert_rows, "tau_bar")
+    best = _best_valid(cert_rows, "tau_bar",
+                       {float(r["tau_bar"]): float(r["upper_bound"]) for r in bound_rows},
+                       b.soundness_tol)
     rows = sorted(bound_rows, key=lambda r: r["tau_bar"])
     out = []
     for i, r in enumerate(rows, 1):
@@ -302,8 +326,11 @@ def tau_brackets(eigenvalues, cert_rows, bound_rows, graph, kp, kd, variant,
                           worst_sequence=out[i - 1]["worst_sequence"])
     for r in out:
         r["width"] = width(r["lower"], r["upper"])
-        if r["refined"] == "budget" and r["width"] is not None and r["width"] <= b.target:
+        if (r["refined"] in ("budget", "stalled") and r["width"] is not None
+                and r["width"] <= b.target):
             r["refined"] = "met"
+        if r["lower"] is not None and r["lower"] > r["upper"] + b.soundness_tol:
+            r["refined"] = "inconsistent"
     return out
 
 
@@ -358,7 +385,7 @@ def refine_table(rows, bracket: BracketSettings | None = None,
             res = (refine_mode(A, B, mode_parameter(variant, r["lambda"]), tau, start, target,
                                b, certification, search) if need
                    else dataclasses.replace(start, refined="no"))
-            touched |= res.refined in ("met", "budget")
+            touched |= res.refined in ("met", "budget", "stalled")
             r.update(lower=res.lower, lower_method=res.lower_method, upper=res.upper,
                      worst_sequence=res.worst_sequence, width=res.width, refined=res.refined)
             if progress and res.refined != "no":
@@ -372,12 +399,15 @@ def refine_table(rows, bracket: BracketSettings | None = None,
                        lower_method=None if low is None else low["lower_method"],
                        upper=up["upper"], worst_sequence=up["worst_sequence"],
                        **{"lambda": up["lambda"]})
-        net["width"] = width(net["lower"], net["upper"])
-        if not touched:
-            net["refined"] = "no"
-        elif net["width"] is not None and net["width"] <= target:
-            net["refined"] = "met"
+        net["width"] = w = width(net["lower"], net["upper"])
+        labels = {r["refined"] for r in modes}
+        if net["lower"] is not None and net["lower"] > net["upper"] + b.soundness_tol:
+            net["refined"] = "inconsistent"
+        elif w is not None and w <= target:
+            net["refined"] = "met" if touched else "no"
+        elif not net["upper"] >= b.min_rate:
+            net["refined"] = "floor"
         else:
-            net["refined"] = "budget" if net["upper"] >= b.min_rate else "floor"
+            net["refined"] = "stalled" if "stalled" in labels else "budget"
         out += grp
     return out
