@@ -131,3 +131,27 @@ def test_graph_figure_draws_every_node_and_edge(drawn):
     edges, nodes = ax.collections
     assert len(edges.get_paths()) == 5 and len(nodes.get_offsets()) == 5
     assert sorted(t.get_text() for t in ax.texts) == ["1", "2", "3", "4", "5"]
+
+
+def test_gains_map_adds_the_best_valid_row_with_the_bracket_width(drawn):
+    from sdconsensus.analysis import sweeps
+
+    df = _sweep("gains").assign(sweep="s", h_min=0.0, valid=True, consistent=True, modes=5,
+                                certified_by="modes", solver_failures=0, binding_lambda=None)
+    df = df[df["graph"] == "paper"]
+    df.loc[df["method"] == "lifted", "alpha"] *= 1.1  # lifted certifies more
+    table = sweeps.aggregate([df])
+    figures.sweep_figure(table, "gains", "Certified rate over the gains", [])
+    fig, problems = drawn[0]
+    assert problems == []
+    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    assert len(titles) == 6  # derived, lifted and best valid, for 2 variants
+    best = next(a for a in fig.axes
+                if a.get_title().startswith("paper, full, best valid"))
+    texts = [t.get_text() for t in best.texts if t.get_text()]
+    assert len(texts) == 15
+    # the value is the lifted one (the best), the width under it
+    row = table[(table["variant"] == "full") & (table["method"] == "lifted")
+                & (table["kp"] == 1.0) & (table["kd"] == 2.0)].iloc[0]
+    want = f"{row['alpha']:.2f}\n{100 * row['width']:.0f}%"
+    assert want in texts and row["lower_method"] == "lifted"

@@ -266,6 +266,10 @@ def sweep_figure(df, kind, title, paths, style=None):
     save(fig, paths, s["dpi"])
 
 
+#: the gains map's row of each cell's best valid certificate over the sweep's methods
+BEST_VALID = "best valid"
+
+
 def _gains_figure(df, variants, title, paths, s):
     from matplotlib import patheffects
     from matplotlib.colors import ListedColormap
@@ -273,7 +277,14 @@ def _gains_figure(df, variants, title, paths, s):
 
     tau = _pick(df["tau_bar"], 1.0)
     sub = df[df["tau_bar"] == tau]
-    rows = sorted({(g, m) for g, m in zip(sub["graph"], sub["method"], strict=True)})
+    if "lower" in sub.columns and sub["method"].nunique() > 1:
+        # one more row: each cell's best valid certificate over the methods, with the
+        # bracket's relative width written under it
+        best = sub.drop_duplicates(["graph", "variant", "kp", "kd"]).assign(
+            method=BEST_VALID, alpha=lambda d: d["lower"], upper_bound=lambda d: d["upper"])
+        sub = pd.concat([sub, best], ignore_index=True)
+    rows = sorted({(g, m) for g, m in zip(sub["graph"], sub["method"], strict=True)},
+                  key=lambda gm: (gm[0], gm[1] == BEST_VALID, gm[1]))
     kps, kds = sorted(set(sub["kp"])), sorted(set(sub["kd"]))
     fig, axes = plt.subplots(len(rows), len(variants), squeeze=False,
                              figsize=(s["width"], max(3.0, 2.9 * len(rows)) + 0.6),
@@ -287,6 +298,7 @@ def _gains_figure(df, variants, title, paths, s):
             g = sub[(sub["graph"] == graph) & (sub["method"] == method)
                     & (sub["variant"] == variant)]
             Z = np.full((len(kds), len(kps)), np.nan)
+            W = np.full_like(Z, np.nan)
             unstable = np.zeros_like(Z, bool)
             for r in g.itertuples(index=False):
                 a, b = kds.index(r.kd), kps.index(r.kp)
@@ -294,13 +306,15 @@ def _gains_figure(df, variants, title, paths, s):
                     Z[a, b] = r.alpha
                 elif r.upper_bound < 0:
                     unstable[a, b] = True
+                if method == BEST_VALID and not pd.isna(r.width):
+                    W[a, b] = r.width
             ax.imshow(np.where(np.isnan(Z) & ~unstable, 1.0, np.nan), origin="lower",
                       cmap=ListedColormap(["0.85"]), vmin=0, vmax=1, aspect="auto")
             ax.imshow(np.where(unstable, 1.0, np.nan), origin="lower",
                       cmap=ListedColormap(["#5b1a1a"]), vmin=0, vmax=1, aspect="auto")
             im = ax.imshow(Z, origin="lower", cmap="viridis", vmin=0, vmax=vmax,
                            aspect="auto")
-            cells.append((ax, Z))
+            cells.append((ax, Z, W if method == BEST_VALID else None))
             # outlines, not markers, so that the value in the cell stays readable
             if np.isfinite(Z).any():
                 a, b = np.unravel_index(np.nanargmax(Z), Z.shape)
@@ -318,9 +332,12 @@ def _gains_figure(df, variants, title, paths, s):
             ax.set_yticks(range(len(kds)), [f"{x:.3g}" for x in kds], fontsize="x-small")
             ax.set_xlabel("$k_p$")
             ax.set_ylabel("$k_d$")
-            ax.set_title(f"{graph}, {variant_label(variant)}, {method}", fontsize="medium")
+            name = f"{method}, width" if method == BEST_VALID else method
+            ax.set_title(f"{graph}, {variant_label(variant)}, {name}", fontsize="medium")
     fig.colorbar(im, ax=axes, label=r"certified $\alpha$ (1/s)", shrink=0.8)
-    fig.suptitle(f"{title} ($\\bar\\tau = {tau:g}$ s)")
+    note = ("\nbest valid: under each value its bracket's width (upper − lower)/upper"
+            if any(W is not None for _, _, W in cells) else "")
+    fig.suptitle(f"{title} ($\\bar\\tau = {tau:g}$ s){note}")
     _cell_values(fig, cells, vmax)
     handles, labels = [], []
     for ax in axes.ravel():
@@ -341,13 +358,17 @@ def _cell_values(fig, cells, vmax):
     on a small figure) the colour alone carries the value.
     """
     fig.canvas.draw()
-    for ax, Z in cells:
+    for ax, Z, W in cells:
         box = ax.get_window_extent()
         w = box.width * 72 / fig.dpi / Z.shape[1]
         h = box.height * 72 / fig.dpi / Z.shape[0]
-        size = min(w / 2.6, h * 0.7, 7.0)
+        # a second line (the bracket's width) halves the height each line may take
+        size = min(w / 2.6, h * (0.7 if W is None else 0.4), 7.0)
         if size < 3.5:
             continue
         for a, b in zip(*np.nonzero(np.isfinite(Z)), strict=True):
-            ax.text(b, a, f"{Z[a, b]:.2f}", ha="center", va="center", fontsize=size,
-                    color="w" if Z[a, b] < 0.6 * vmax else "k")
+            text = f"{Z[a, b]:.2f}"
+            if W is not None and np.isfinite(W[a, b]):
+                text += f"\n{100 * W[a, b]:.0f}%"
+            ax.text(b, a, text, ha="center", va="center", fontsize=size,
+                    color="w" if Z[a, b] < 0.6 * vmax else "k", linespacing=0.9)
