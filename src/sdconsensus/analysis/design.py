@@ -232,6 +232,16 @@ def _better(a, b):
     return a is not None and (b is None or a > b)
 
 
+def _keep_best(state, path):
+    """The refinement's callback: ``state["best"]`` takes every better point, which
+    ``path`` records."""
+    def on_point(r):
+        if _better(r.alpha, state["best"].alpha):
+            state["best"] = r
+            path.append((r.kp, r.kd, r.alpha))
+    return on_point
+
+
 def design_gains(graph, variant="full", design: DesignSettings | None = None,
                  certification: CertificationSettings | None = None,
                  search: SearchSettings | None = None, progress=None,
@@ -318,16 +328,13 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
     path, runs = [], 0
     if best is not None:
         path.append((best.kp, best.kd, best.alpha))
+    # one grid cell in (ln kp, ln kd): the refinement's first simplex is half of it
+    cell = np.log([kp_hi / kp_lo, kd_hi / kd_lo]) / (np.array([n_kp, n_kd]) - 1)
     if best is not None and d.refine:
         budget = ev.n_evaluations + d.max_evaluations
-        cell = np.log([kp_hi / kp_lo, kd_hi / kd_lo]) / (np.array([n_kp, n_kd]) - 1)
         box = (np.log([kp_lo, kd_lo]), np.log([kp_hi, kd_hi]))
         state = {"best": best}
-
-        def on_point(r):
-            if _better(r.alpha, state["best"].alpha):
-                state["best"] = r
-                path.append((r.kp, r.kd, r.alpha))
+        on_point = _keep_best(state, path)
 
         for s, (i, j) in enumerate(_grid_starts(land, d.starts)):
             x = np.log([kp_grid[i], kd_grid[j]])
@@ -369,13 +376,7 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
             f"the box widens to kp in [{new[0][0]:g}, {new[0][1]:g}], kd in "
             f"[{new[1][0]:g}, {new[1][1]:g}]")
         state = {"best": best}
-
-        def on_wide(r, state=state):
-            if _better(r.alpha, state["best"].alpha):
-                state["best"] = r
-                path.append((r.kp, r.kd, r.alpha))
-
-        cell = np.log([kp_hi / kp_lo, kd_hi / kd_lo]) / (np.array([n_kp, n_kd]) - 1)
+        on_wide = _keep_best(state, path)
         box = (np.log([new[0][0], new[1][0]]), np.log([new[0][1], new[1][1]]))
         x, step = np.log([best.kp, best.kd]), 0.5 * cell
         budget = ev.n_evaluations + d.max_evaluations

@@ -131,36 +131,54 @@ def refine_mode(A, B, factor, tau_bar, start: Bracket, target,
     Bracket
         A new bracket, never wider than ``start``.
     """
+    f = float(factor)
+
+    def certify(fam, tol, out, uppers):
+        # the search starts at the bracket's lower side: only a better certificate helps
+        res = fam.max_alpha(f, tol=tol, alpha_max=out.upper + tol,
+                            alpha_min=0.0 if out.lower is None else out.lower)
+        return res.alpha, None
+
+    return _refine(A, B, [f], tau_bar, start, target, certify, bracket, certification,
+                   search)[0]
+
+
+def _refine(A, B, factors, tau_bar, start, target, certify, bracket, certification, search):
+    """What :func:`refine_mode` and :func:`refine_network` share: the floor, the longer
+    search on every mode's upper side, and the climb of polar orders, in which
+    ``certify(family, tol, bracket, uppers) -> (alpha, binding λ)`` proves the lower side.
+
+    Returns ``(Bracket, binding λ of the last order that raised the lower side)``.
+    """
     b = BracketSettings() if bracket is None else bracket
     c = CertificationSettings() if certification is None else certification
     s = SearchSettings.matching(c, search)
     out = dataclasses.replace(start, refined="no")
     if out.meets(target):
-        return _judged(out, b)
+        return _judged(out, b), None
     if not out.upper >= b.min_rate:
         out.refined = "floor"
-        return out
-    Bd = float(factor) * np.asarray(B, float)
-    r = bounds.mode_upper_bound(A, Bd, tau_bar, _search(s, b))
-    out.lower_upper(r["upper_bound"], r["worst_sequence"])
-    ladder, stalled = orders(b.max_order), False
+        return out, None
+    uppers = []
+    for f in factors:
+        r = bounds.mode_upper_bound(A, float(f) * np.asarray(B, float), tau_bar, _search(s, b))
+        uppers.append(r["upper_bound"])
+        out.lower_upper(r["upper_bound"], r["worst_sequence"])
+    binding, ladder, stalled = None, orders(b.max_order), False
     for i, k in enumerate(ladder):
         if out.meets(target):
             break
         tol = verify_tol(target, out.upper)
-        # the search starts at the bracket's lower side: only a better certificate helps
-        res = _polar(A, B, tau_bar, k, c, tol).max_alpha(
-            float(factor), tol=tol, alpha_max=out.upper + tol,
-            alpha_min=0.0 if out.lower is None else out.lower)
-        raised = res.alpha is not None and (out.lower is None or res.alpha > out.lower)
-        out.raise_lower(res.alpha, f"polar:{k}")
-        if not raised and i + 1 < len(ladder):
+        alpha, lam = certify(_polar(A, B, tau_bar, k, c, tol), tol, out, uppers)
+        if not (alpha is not None and (out.lower is None or alpha > out.lower)):
             # a higher order proves more only where this one came close: where it fell
             # short of the bracket's lower side, the rest of the budget is not spent
-            stalled = True
+            stalled = i + 1 < len(ladder)
             break
+        binding = lam
+        out.raise_lower(alpha, f"polar:{k}")
     out.refined = "met" if out.meets(target) else ("stalled" if stalled else "budget")
-    return _judged(out, b)
+    return _judged(out, b), binding
 
 
 def _judged(out: Bracket, bracket: BracketSettings) -> Bracket:
@@ -187,36 +205,12 @@ def refine_network(A, B, factors, lambdas, tau_bar, start: Bracket, target,
         ``binding_lambda`` is the mode binding the refined certificate (None if the
         refinement did not raise the lower side).
     """
-    b = BracketSettings() if bracket is None else bracket
-    c = CertificationSettings() if certification is None else certification
-    s = SearchSettings.matching(c, search)
-    out = dataclasses.replace(start, refined="no")
-    if out.meets(target):
-        return _judged(out, b), None
-    if not out.upper >= b.min_rate:
-        out.refined = "floor"
-        return out, None
-    uppers = []
-    for f in factors:
-        r = bounds.mode_upper_bound(A, float(f) * np.asarray(B, float), tau_bar, _search(s, b))
-        uppers.append(r["upper_bound"])
-        out.lower_upper(r["upper_bound"], r["worst_sequence"])
-    binding, ladder, stalled = None, orders(b.max_order), False
-    for i, k in enumerate(ladder):
-        if out.meets(target):
-            break
-        tol = verify_tol(target, out.upper)
-        fam = _polar(A, B, tau_bar, k, c, tol)
-        alpha, lam = mode_tables.network_max_alpha(fam, list(lambdas), uppers, tol,
-                                                   factors=list(factors))
-        if not (alpha is not None and (out.lower is None or alpha > out.lower)):
-            # as for a single mode: no higher order where this one fell short
-            stalled = i + 1 < len(ladder)
-            break
-        binding = lam
-        out.raise_lower(alpha, f"polar:{k}")
-    out.refined = "met" if out.meets(target) else ("stalled" if stalled else "budget")
-    return _judged(out, b), binding
+    def certify(fam, tol, out, uppers):
+        return mode_tables.network_max_alpha(fam, list(lambdas), uppers, tol,
+                                             factors=list(factors))
+
+    return _refine(A, B, factors, tau_bar, start, target, certify, bracket, certification,
+                   search)
 
 
 # -- the curves' brackets ----------------------------------------------------------

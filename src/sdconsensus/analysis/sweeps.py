@@ -208,13 +208,13 @@ def brackets(df: pd.DataFrame) -> pd.DataFrame:
     ok = (df["valid"].map(truth).fillna(False).astype(bool)
           & df["consistent"].map(truth).fillna(False).astype(bool) & alpha.notna())
     upper = bound.groupby(key).transform("min")
-    lower = pd.Series(np.nan, index=df.index)
-    method = pd.Series(None, index=df.index, dtype=object)
-    for k, idx in alpha[ok].groupby(key[ok]).groups.items():
-        # the best certificate; among equal ones the first method in name order
-        best = min(idx, key=lambda i: (-alpha[i], str(df.at[i, "method"])))
-        rows = key == k
-        lower[rows], method[rows] = alpha[best], df.at[best, "method"]
+    # the best certificate per configuration; among equal ones the first method by name
+    cand = pd.DataFrame({"key": key[ok], "alpha": alpha[ok],
+                         "method": df.loc[ok, "method"].astype(str)})
+    best = (cand.sort_values(["alpha", "method"], ascending=[False, True], kind="mergesort")
+            .drop_duplicates("key").set_index("key"))
+    lower = key.map(best["alpha"]).astype(float)
+    method = key.map(best["method"]).astype(object).where(lower.notna(), None)
     width = (upper - lower) / upper.where(upper > 0)
     return pd.DataFrame({"lower": lower, "lower_method": method, "upper": upper,
                          "width": width})

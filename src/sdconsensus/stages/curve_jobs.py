@@ -66,7 +66,9 @@ def curve_brackets_tau(*, graph_json, certs, bound, table, graph, kp, kd, bracke
 
 
 def _write_brackets(table, rows, start):
-    _write(table, _ordered(rows))
+    import pandas as pd
+
+    io.write_csv(table, pd.DataFrame(rows, columns=refinement.BRACKET_COLUMNS))
     counts = {k: sum(r["refined"] == k for r in rows) for k in refinement.REFINED}
     log.info("%d brackets (%s) in %.2f s", len(rows),
              ", ".join(f"{v} {k}" for k, v in counts.items()), time.perf_counter() - start)
@@ -82,13 +84,6 @@ def curve_brackets_table(*, tables, table):
 
 def _records(paths):
     return [r for p in paths for r in io.read_records(p)]
-
-
-def _ordered(rows):
-    import pandas as pd
-
-    return [dict(zip(refinement.BRACKET_COLUMNS, r, strict=True))
-            for r in pd.DataFrame(rows)[refinement.BRACKET_COLUMNS].itertuples(index=False)]
 
 
 def curve_figures(*, lam, lam_bound, tau, tau_bound, bracket_table, alpha_vs_lambda,
