@@ -13,6 +13,10 @@ sweeps:
   tiny:
     tau_bar: [0.5, 1.0]
     methods: [derived]
+bracket:           # a small refinement budget: the first polar order, a short search
+  max_order: 8
+  search_length: 4
+  search_starts: 4
 curves:
   lambda_points: 9
   tau_bars: {start: 0.25, stop: 1.25, num: 5}
