@@ -51,6 +51,7 @@ bracket:
   target: 0.01       # relative width aimed for along the curves
   paper_point: 0.001 # and at the paper's operating point (the certificate tables)
   max_order: 8       # highest polar order tried (1..32): 16 narrows more points, slower
+  paper_order: 32    # and at the paper's operating point
   search_length: 16  # the refinement's burst search (see bounds)
   search_starts: 24
   min_rate: 0.02     # 1/s: brackets whose upper bound lies below are not refined

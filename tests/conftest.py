@@ -124,7 +124,8 @@ def paper_tables(tmp_path_factory):
     table_jobs.tables(certificates=certs, bounds=bnds, modes=table_paths(d, "modes"),
                       network=table_paths(d, "certificates"),
                       brackets=table_paths(d, "brackets"),
-                      # the refinement's first order only: the tests' tables stay quick
+                      # the curves' budget at its first order only; the paper point
+                      # climbs to its own (bracket.paper_order, 32), as in the pipeline
                       bracket=BracketSettings(max_order=8),
                       certification=CertificationSettings(), search=SearchSettings())
     return d, certs, bnds

@@ -210,6 +210,8 @@ class BracketSettings(Settings):
     max_order : int
         Highest order of the polar certificate the refinement tries (orders 8, 16, 24,
         32 up to it): the refinement's budget on the lower side.
+    paper_order : int
+        The same budget at the paper's operating point (the certificate tables).
     search_length, search_starts : int
         The longer burst search the refinement runs on the upper side.
     min_rate : float
@@ -224,6 +226,7 @@ class BracketSettings(Settings):
     paper_point: float = setting("bracket", "paper_point", default=0.001,
                                  domain="bracket_target", flag="")
     max_order: int = setting("bracket", "max_order", default=8, domain="order", flag="")
+    paper_order: int = setting("bracket", "paper_order", default=32, domain="order", flag="")
     search_length: int = setting("bracket", "search_length", default=16,
                                  domain="search_length", flag="")
     search_starts: int = setting("bracket", "search_starts", default=24,

@@ -31,6 +31,10 @@ def _inject(fam, fault):
         return sol
 
     prog._solve_clarabel = faulty
+    # a linear programme goes to the dense interior-point method first: fault it alike
+    real_lp = prog._solve_dense_lp
+    prog._solve_dense_lp = lambda points: faulty(points) if points[0][0] > 0.05 \
+        else real_lp(points)
     return fam
 
 

@@ -85,3 +85,34 @@ def test_interval_arithmetic_encloses_the_maps(rng):
         assert np.all(np.abs(Phi - n["mid"]) <= n["rad"] + 1e-15)
         assert np.linalg.norm(Phi, 2) <= n["phi"]
         assert np.linalg.norm(Phi - np.eye(2), 2) <= n["xi"] * (1 + 1e-9)
+
+
+@pytest.mark.xdist_group("polar")
+def test_shared_enclosures_and_the_subdivision(full_lam2):
+    """Enclosures kept between verifications of one mode change nothing; the subdivision
+    finishes most boxes at the first resolution, so it proves with fewer boxes than a
+    uniform grid at its finest resolution would hold; and the rate proved never exceeds
+    the rate ``p`` attains on a dense grid (the verification can only lose)."""
+    A, Bd, res = full_lam2
+    c = res.certificate
+    alone = polar.polar_rate(c.coef, c.order, A, Bd, 1.0, tol=1e-4)
+    nodes = {}
+    first = polar.polar_rate(c.coef, c.order, A, Bd, 1.0, tol=1e-4, nodes=nodes)
+    assert first == alone and len(nodes) > 30
+    kept = dict(nodes)
+    again = polar.polar_rate(c.coef, c.order, A, Bd, 1.0, tol=1e-4, nodes=nodes)
+    assert again == alone and all(nodes[h] is kept[h] for h in kept)
+    rate, boxes = alone
+    dense = polar.PolarCertificate(0.0, 0.0, c.coef, c.order, 0.0, 0.0)
+    assert 0.2935 < rate <= _attained_rate(dense, A, Bd)
+    # 2049 θ nodes on each of ~50 cells would be the uniform grid of the finest boxes
+    assert boxes < 50 * 2048 / 2
+
+
+def _attained_rate(cert, A, Bd):
+    """min over a dense (h, θ) grid of −ln(V(Φ(h)u_θ)/p(θ))/(2h): what p attains."""
+    th = np.linspace(0, np.pi, 1024, endpoint=False)
+    U = np.stack([np.cos(th), np.sin(th)], -1)
+    hs = np.linspace(1e-3, 1.0, 2000)
+    Y = np.einsum("hab,ib->hia", interval_map(A, Bd, hs), U)
+    return float((-np.log(cert.value(Y) / cert.p(th)[None]) / (2 * hs[:, None])).min())

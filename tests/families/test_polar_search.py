@@ -70,3 +70,16 @@ def test_minimum_interval_certifies_more_and_holds_on_its_range():
 def test_only_two_dimensional_systems():
     with pytest.raises(ValueError, match="2-dimensional"):
         families.make("polar", np.eye(3), np.eye(3), 1.0)
+
+
+def test_the_search_grid_grows_with_the_order():
+    from sdconsensus.families.polar_search import PolarFamily, search_size
+
+    assert search_size(1) == search_size(8) == (64, 16)
+    assert search_size(16) == (128, 32) and search_size(32) == (256, 64)
+    A, B = system_matrices(1.0, 2.0, "full")
+    fam = PolarFamily(A, B, 1.0, order=16)
+    prog, h, _ = fam._program(0.5)
+    # positivity, the continuous-time rows and one block of 128 θ rows per h point
+    assert [b["size"] for b in prog.blocks] == [128] * (2 + h.size)
+    assert PolarFamily(A, B, 1.0, order=16, cells=8).cells == 8

@@ -27,18 +27,18 @@ def test_tables_are_byte_identical_on_rerun(paper_tables, tmp_path):
 
 
 def test_the_paper_point_is_refined_towards_its_own_target(paper_tables):
-    """At the paper's operating point the brackets aim at bracket.paper_point (0.1 %):
-    the full protocol's slowest mode gets a polar certificate verified to a quarter of
-    that width, tighter than the table's own polar (order 8, tolerance 1e-3)."""
+    """At the paper's operating point the brackets aim at bracket.paper_point (0.1 %)
+    with the budget bracket.paper_order (32): the full protocol's slowest mode climbs the
+    polar orders to 32, verified to a quarter of that width, and meets the target."""
     d, _, _ = paper_tables
     br = pd.read_csv(d / "brackets.csv", dtype={"worst_sequence": str})
     certs = pd.read_csv(d / "certificates.csv")
     net = br[(br["scope"] == "network") & (br["variant"] == "full")].iloc[0]
     polar = certs[(certs["variant"] == "full") & (certs["method"] == "polar")].iloc[0]
-    assert net["lower_method"] == "polar:8" and net["lower"] > polar["alpha"] + 5e-4
-    assert net["lower"] >= 0.2935 and net["upper"] == pytest.approx(0.29615, abs=1e-5)
-    # order 8 does not reach 0.1 %, and the row says so
-    assert net["refined"] == "budget" and 0.001 < net["width"] < 0.009
+    assert net["lower_method"] == "polar:32" and net["lower"] > polar["alpha"] + 2e-3
+    assert net["lower"] >= 0.2958 and net["upper"] == pytest.approx(0.29615, abs=1e-5)
+    # order 8 alone stopped at 0.84 %; order 32 reaches 0.1 %, and the row says so
+    assert net["refined"] == "met" and 0.0005 < net["width"] <= 0.001
     # the table rounds to 6 digits: the width agrees to that precision
     assert net["width"] == pytest.approx((net["upper"] - net["lower"]) / net["upper"], abs=2e-5)
     # modes far above the network's bound need no refinement

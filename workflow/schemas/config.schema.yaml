@@ -132,6 +132,12 @@ properties:
         description: Highest order of the polar certificate the refinement tries.
         type: integer
         x-domain: order
+      paper_order:
+        description: >
+          Highest order of the polar certificate the refinement tries at the paper's
+          operating point (the certificate tables).
+        type: integer
+        x-domain: order
       search_length:
         description: Longest sequence of the refinement's burst search.
         type: integer

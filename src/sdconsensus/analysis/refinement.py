@@ -9,8 +9,9 @@ in this order, and stops as soon as the target is met:
 
 1. the upper side: a longer burst search (``search_length``, ``search_starts``);
 2. the lower side: polar certificates (:mod:`sdconsensus.families.polar_search`) of
-   rising order 8, 16, 24, 32 up to ``max_order``, searched and verified to a tolerance
-   of a quarter of the target width.
+   rising order 8, 16, 24, 32 up to ``max_order`` (``paper_order`` at the paper's
+   operating point), searched and verified to a tolerance of a quarter of the target
+   width.
 
 Every row says what happened (``refined``): ``no`` (the cheap bracket met the target),
 ``met`` (refined until it did), ``budget`` (every order up to ``max_order`` was tried
@@ -368,7 +369,9 @@ def refine_table(rows, bracket: BracketSettings | None = None,
         groups.setdefault(key, []).append(dict(r))
     out = []
     for (graph, kp, kd, tau, variant), grp in groups.items():
-        target = b.paper_point if is_paper_point(graph, kp, kd, tau) else b.target
+        paper = is_paper_point(graph, kp, kd, tau)
+        target = b.paper_point if paper else b.target
+        budget = dataclasses.replace(b, max_order=b.paper_order) if paper else b
         net = next(r for r in grp if r["scope"] == "network")
         modes = [r for r in grp if r["scope"] == "mode"]
         A, B = system_matrices(kp, kd, variant)
@@ -377,7 +380,7 @@ def refine_table(rows, bracket: BracketSettings | None = None,
             start = Bracket(r["lower"], r["lower_method"], r["upper"], r["worst_sequence"])
             need = start.lower is None or start.lower < net["upper"] * (1 - target)
             res = (refine_mode(A, B, mode_parameter(variant, r["lambda"]), tau, start, target,
-                               b, certification, search) if need
+                               budget, certification, search) if need
                    else dataclasses.replace(start, refined="no"))
             touched |= res.refined in ("met", "budget", "stalled")
             r.update(lower=res.lower, lower_method=res.lower_method, upper=res.upper,

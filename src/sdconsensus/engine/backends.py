@@ -196,6 +196,34 @@ def solve_clarabel(program, points, equilibrate, solvers):
     return Solution("optimal", z[:-1], float(z[-1]), "clarabel", grad)
 
 
+def solve_dense_lp(program, points):
+    """One solve of a linear margin problem (row blocks only) by the dense
+    interior-point method of :mod:`sdconsensus.engine.dense_lp`.
+
+    The data are :meth:`~AffineConicProgram.data` in Clarabel's pattern, made dense, so
+    the solution and its sensitivities ``dt*/dp`` read exactly as Clarabel's.
+
+    Returns
+    -------
+    Solution
+    """
+    from sdconsensus.engine import dense_lp
+
+    c = program.compiled(len(points))
+    vals, b = program.data(points)
+    A = np.zeros(c["shape"])
+    A[c["rows"], c["cols"]] = vals
+    q = np.zeros(program.nvar + 1)
+    q[-1] = -1.0
+    res = dense_lp.solve(q, A, b, np.asarray(c["kinds"]) == 1, tol=program.tol * 0.1)
+    if res.z is None:
+        return Solution(res.status, None, None, "dense-lp")
+    z, y = res.z, res.y
+    w = y[c["rows"]] * z[c["cols"]]
+    grad = (c["Bv"] @ y - c["V"] @ w).reshape(len(points), program.n_params)
+    return Solution("optimal", z[:-1], float(z[-1]), "dense-lp", grad)
+
+
 def _merge_cones(kinds):
     """Clarabel cones for rows of the given kinds.
 

@@ -303,14 +303,28 @@ class AffineConicProgram:
         def attempt(which):
             if which.startswith("cvxpy:"):
                 return self._solve_cvxpy(points, which[6:])
+            if which == "dense-lp":
+                return self._solve_dense_lp(points)
             return self._solve_clarabel(points, equilibrate=which == "clarabel")
 
         chain = backends.solver_chain(self.backend, self.solver, self.fallback)
+        if self.backend == "clarabel" and self.is_linear:
+            # a linear programme of a few dozen variables: the dense interior-point
+            # method first, several times faster than Clarabel's sparse factorisations
+            chain = ["dense-lp"] + chain
         return backends.solve_along(chain, attempt)
+
+    @property
+    def is_linear(self) -> bool:
+        """True when every block is a row block (a linear programme)."""
+        return all(blk["kind"] == "rows" for blk in self.blocks)
 
     # one method per solver, so that a test can replace one of them on an instance
     def _solve_clarabel(self, points, equilibrate=True):
         return backends.solve_clarabel(self, points, equilibrate, self._solvers)
+
+    def _solve_dense_lp(self, points):
+        return backends.solve_dense_lp(self, points)
 
     def _solve_cvxpy(self, points, solver):
         return backends.solve_cvxpy(self, points, solver, self._cvx)

@@ -33,6 +33,9 @@ from sdconsensus.modes import interval_map
 
 #: unit round-off of IEEE double precision
 _U = 2.0 ** -53
+#: θ-cells of the strip near h = 0 (proved from the continuous-time condition); cheap,
+#: and at order 32 the remainder over 4096 cells cost the paper point 1e-4 of its rate
+STRIP_CELLS = 16384
 
 
 def basis(theta, order, derivative=0):
@@ -167,19 +170,20 @@ def map_enclosures(A, Bd, hs):
 class _Evaluator:
     """Node values of ``V(Φ(h)u_θ)`` and ``p(θ)`` with rigorous error bounds, cached."""
 
-    def __init__(self, coef, order, A, Bd):
+    def __init__(self, coef, order, A, Bd, nodes=None):
         self.coef = np.asarray(coef, float)
         self.order = order
         self.A, self.Bd = A, Bd
         self.P = derivative_sums(coef, order)
         self.S = float(np.abs(self.coef).sum())
         self.nA = float(np.linalg.norm(A, 2)) * (1 + 1e-12)
-        self._node = {}
-        self._rows = {}  # (h, θ resolution) -> (V row, error row): cells share their ends
+        # the enclosures depend on the mode only, not on p: a caller verifying several
+        # candidates of one mode passes one dict for all of them
+        self._node = {} if nodes is None else nodes
 
     def nodes(self, hs):
         """Per h: Φ in floating point, the rigorous bound on its error, and the norms."""
-        missing = sorted({float(h) for h in hs if float(h) not in self._node})
+        missing = sorted({float(h) for h in np.unique(hs) if float(h) not in self._node})
         if missing:
             fl = interval_map(self.A, self.Bd, np.array(missing))
             for h, f, d in zip(missing, fl, map_enclosures(self.A, self.Bd, missing), strict=True):
@@ -187,41 +191,36 @@ class _Evaluator:
                 self._node[h] = dict(d, float=f, err=err)
         return [self._node[float(h)] for h in hs]
 
-    def maps(self, hs):
-        """Φ at the h's (float) and a rigorous bound on each one's error (Frobenius)."""
-        nodes = self.nodes(hs)
-        return np.stack([n["float"] for n in nodes]), np.array([n["err"] for n in nodes])
+    def node_arrays(self, hs):
+        """The nodes' data as arrays over ``hs`` (repeats looked up once): ``float``
+        (shape (n, m, m)), ``err``, ``phi``, ``xi``, ``d1``, ``d2`` (shape (n,))."""
+        uh, inv = np.unique(np.asarray(hs, float), return_inverse=True)
+        nodes = self.nodes(uh)
+        out = {k: np.array([nd[k] for nd in nodes]) for k in ("err", "phi", "xi", "d1", "d2")}
+        out["float"] = np.stack([nd["float"] for nd in nodes])
+        return {k: v[inv] for k, v in out.items()}
 
     def p(self, theta):
         return basis(theta, self.order) @ self.coef
 
-    def grid_values(self, hs, n):
-        """:meth:`values` on the θ grid ``π·(0..n)/n``, each ``(h, n)`` row computed once
-        (the verification's cells share their ends, and split cells keep them)."""
-        missing = sorted({float(h) for h in hs if (float(h), n) not in self._rows})
-        if missing:
-            V, err = self.values(missing, np.pi * np.arange(n + 1) / n)
-            for h, v, e in zip(missing, V, err, strict=True):
-                self._rows[(h, n)] = (v, e)
-        rows = [self._rows[(float(h), n)] for h in hs]
-        return np.stack([r[0] for r in rows]), np.stack([r[1] for r in rows])
+    def point_values(self, hs, theta):
+        """``V(Φ(h)u_θ)`` at the points ``(h_i, θ_i)`` with its error bound, and ``p(θ_i)``.
 
-    def values(self, hs, theta):
-        """``V(Φ(h)u_θ)`` on the grid hs × θ and its error bound, shapes (nh, nθ)."""
-        Phi, dphi = self.maps(list(hs))
-        U = unit_vectors(theta)
-        Y = np.einsum("hab,ib->hia", Phi, U)
+        Returns ``(V + error bound, V, p)``, each shape (n,).
+        """
+        nd = self.node_arrays(hs)
+        Phi, dphi = nd["float"], nd["err"]
+        Y = np.einsum("pab,pb->pa", Phi, unit_vectors(theta))
         r2 = (Y ** 2).sum(-1)
-        phi = np.arctan2(Y[..., 1], Y[..., 0])
-        V = r2 * (basis(phi, self.order) @ self.coef)
+        V = r2 * (basis(np.arctan2(Y[:, 1], Y[:, 0]), self.order) @ self.coef)
         r = np.sqrt(r2)
         G = math.sqrt(4 * self.P[0] ** 2 + self.P[1] ** 2)
-        nphi = np.sqrt((Phi ** 2).sum(axis=(1, 2)))[:, None]
+        nphi = np.sqrt((Phi ** 2).sum(axis=(1, 2)))
         # |y_float − y| ≤ δΦ + 2u‖Φ‖ (one product and one sum per entry); the value at the
         # computed point moves by at most G·r·|δy| + its own rounding (docs/polar.md)
-        dy = dphi[:, None] + 4 * _U * nphi
+        dy = dphi + 4 * _U * nphi
         err = G * (r + dy) * dy + (16 * self.order ** 2 + 64) * _U * self.S * (r2 + 1)
-        return V, err
+        return V + err, V, self.p(theta)
 
 
 def _segment_norm_bounds(ev, a, b):
@@ -233,13 +232,13 @@ def _segment_norm_bounds(ev, a, b):
     rigorous (:func:`map_enclosures`).
     """
     a, b = np.atleast_1d(a), np.atleast_1d(b)
-    nodes = ev.nodes(a)
+    nd = ev.node_arrays(a)
     w = b - a
     grow = np.exp(ev.nA * w) * (1 + 1e-12)
-    d1 = np.array([n["d1"] for n in nodes]) * grow
-    d2 = np.array([n["d2"] for n in nodes]) * grow
-    xi = np.array([n["xi"] for n in nodes]) + w * d1
-    d0 = np.array([n["phi"] for n in nodes]) + w * d1
+    d1 = nd["d1"] * grow
+    d2 = nd["d2"] * grow
+    xi = nd["xi"] + w * d1
+    d0 = nd["phi"] + w * d1
     up = 1 + 1e-12
     return d0 * up, d1 * up, d2 * up, xi * up
 
@@ -278,7 +277,7 @@ def _bisect_increasing(f, hi, iters=48):
     return np.where(ok0, lo, -np.inf)
 
 
-def _strip_terms(ev, Acl, n=4096):
+def _strip_terms(ev, Acl, n):
     """``g(θ) = g0(θ) + 2αp(θ)`` on a fine θ grid and the pieces of ``sup |g''|``.
 
     ``g = F_h(0, θ) = 2(α + a1)p + a2 p'`` with ``a1 = uᵀA_cl u``, ``a2 = u⊥ᵀA_cl u``; each
@@ -304,28 +303,36 @@ def _strip_terms(ev, Acl, n=4096):
 
 
 def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=600000,
-               floor=-np.inf):
+               floor=-np.inf, nodes=None):
     """The decay rate ``V(y) = |y|² p(θ)`` proves for every h in ``[h_min, τ̄]``.
 
-    One adaptive pass (``docs/polar.md``): each cell ``[a, b]`` of h, cut into θ-boxes,
-    gets the largest α for which every box's bound is negative (largest corner value of
-    ``F = e^{2αh}V(Φ(h)u_θ) − p(θ)``, plus the interpolation remainder and the
-    floating-point error); cells that bind more than ``tol`` below the rate that ``p``
-    attains at the nodes are split, in h or in θ, whichever remainder dominates.  With
-    ``h_min = 0`` the strip ``(0, h_s]`` is proved from the continuous-time condition.
+    An adaptive subdivision of ``h × θ`` into boxes (``docs/polar.md``): a box's bound is
+    the largest of its four corner values of ``F = e^{2αh}V(Φ(h)u_θ) − p(θ)`` plus the
+    interpolation remainder and the floating-point error.  A box is finished once its
+    bound is negative at the goal ``target − tol``, ``target`` the least rate that ``p``
+    attains at any node so far (an upper bound on what it can prove); any other box is
+    split in two, in h or in θ, whichever remainder dominates, and keeps the two corner
+    values it shares with each half.  The rate proved is the largest α at which every
+    finished box's bound is negative.  With ``h_min = 0`` the strip ``(0, h_s]`` is
+    proved from the continuous-time condition.
 
-    ``floor`` (1/s) is the least rate the caller can use: the pass stops, unproved, as
-    soon as the rate cannot reach it (a finished cell proves less, or the rate ``p``
-    attains at some cell's nodes, which bounds what that cell can prove, is below it).
+    ``floor`` (1/s) is the least rate the caller can use: the subdivision stops,
+    unproved, as soon as the rate cannot reach it (the target is below it, or a finished
+    box's bound is not negative at it); a result at or above ``floor`` is the same as
+    without one.
+
+    ``nodes`` (a dict, optional) keeps the interval enclosures of ``Φ(h)`` between calls
+    for the same ``(A, Bd)``: they do not depend on ``p``.
 
     Returns
     -------
     (alpha, boxes) : float (−inf if nothing is proved), int
+        ``boxes`` counts the finished boxes (and the strip's θ-cells).
     """
     A = np.asarray(A, float)
     Bd = np.asarray(Bd, float)
     Acl = A + Bd
-    ev = _Evaluator(coef, order, A, Bd)
+    ev = _Evaluator(coef, order, A, Bd, nodes)
     P0, P1, P2, P3 = ev.P
     G = math.sqrt(4 * P0 ** 2 + P1 ** 2)
     H = math.sqrt((2 * P0) ** 2 + 2 * P1 ** 2 + (2 * P0 + P2) ** 2)
@@ -346,7 +353,7 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
 
     boxes, cap = 0, np.inf
     if h_min == 0:
-        g0, pt, gpp0, gpp_a, n_t = _strip_terms(ev, Acl)
+        g0, pt, gpp0, gpp_a, n_t = _strip_terms(ev, Acl, STRIP_CELLS)
 
         def strip_bound(alpha):
             g = g0 + 2 * alpha * pt
@@ -373,72 +380,84 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
     edges = [h_min if h_min > 0 else h_s]
     while edges[-1] < tau_bar:
         edges.append(min(edges[-1] + min(0.25 * edges[-1], tau_bar / 32), tau_bar))
-    cells = [(edges[i], edges[i + 1], 64) for i in range(len(edges) - 1)]
+    n0 = 64
+    he, te = np.array(edges), np.pi * np.arange(n0 + 1) / n0
+    grid = [x.reshape(he.size, n0 + 1)
+            for x in ev.point_values(np.repeat(he, n0 + 1), np.tile(te, he.size))]
 
-    def group_rates(lo, hi, n):
-        """For cells [lo, hi] (arrays) of one θ resolution n: the largest α each proves,
-        the rate p attains at their nodes, and whether to split them in h (else in θ)."""
-        d0, d1, d2, xi = _segment_norm_bounds(ev, lo, hi)
-        thn = np.pi * np.arange(n + 1) / n
-        hs = np.concatenate([lo, hi])
-        V, err = ev.grid_values(hs, n)
-        Vu = V + err
-        pth = ev.p(thn)
-        k = lo.size
+    def corners(X):
+        """(4, boxes) in the order (a, θa), (a, θb), (b, θa), (b, θb)."""
+        return np.stack([X[:-1, :-1].ravel(), X[:-1, 1:].ravel(),
+                         X[1:, :-1].ravel(), X[1:, 1:].ravel()])
+
+    box = dict(ha=np.repeat(he[:-1], n0), hb=np.repeat(he[1:], n0),
+               ta=np.tile(te[:-1], he.size - 1), tb=np.tile(te[1:], he.size - 1),
+               Vu=corners(grid[0]), V=corners(grid[1]), p=corners(grid[2]))
+    nodes, target = he.size * (n0 + 1), cap
+
+    def box_bound(bx, alpha, norms=None):
+        """Each box's bound on F at the rate ``alpha ≥ 0``, and its two remainders
+        (``norms``: the boxes' :func:`_segment_norm_bounds`, if already known)."""
+        hc = np.stack([bx["ha"], bx["ha"], bx["hb"], bx["hb"]])
+        d0, d1, d2, xi = _segment_norm_bounds(ev, bx["ha"], bx["hb"]) if norms is None else norms
+        rem_h = (bx["hb"] - bx["ha"]) ** 2 * mhh(alpha, bx["hb"], d0, d1, d2)
+        rem_t = (bx["tb"] - bx["ta"]) ** 2 * _theta_curvature(np.exp(2 * alpha * bx["hb"]),
+                                                              ev.P, d0, xi)
+        corner = (np.exp(2 * alpha * hc) * bx["Vu"] - bx["p"]).max(axis=0)
+        return corner + (rem_h + rem_t) / 8 * (1 + 1e-12) + fp, rem_h, rem_t
+
+    def take(bx, keep):
+        return {k: (v[:, keep] if v.ndim == 2 else v[keep]) for k, v in bx.items()}
+
+    done, least = [], np.inf  # least: the lowest goal a finished box was held to
+    while box["ha"].size:
+        hc = np.stack([box["ha"], box["ha"], box["hb"], box["hb"]])
         with np.errstate(divide="ignore", invalid="ignore"):
-            node_all = -np.log(V / pth[None]) / (2 * hs[:, None])
-        node = np.minimum(node_all[:k].min(axis=1), node_all[k:].min(axis=1))
-        wh, wt = hi - lo, np.pi / n
-        Vlo, Vhi = Vu[:k], Vu[k:]
+            node = -np.log(box["V"] / box["p"]) / (2 * hc)
+        target = min(target, float(node.min()))
+        if target < max(floor, 0.0):  # no rate ≥ 0 (or ≥ floor) can be proved
+            return -np.inf, boxes + sum(d["ha"].size for d in done)
+        goal = max(target - tol, 0.0)
+        least = min(least, goal)
+        F, rem_h, rem_t = box_bound(box, goal)
+        ok = (F <= 0) | (nodes > max_nodes)
+        if ok.any():
+            fin = take(box, ok)
+            # a finished box that fails at the floor bounds the rate below it
+            if (floor > goal or nodes > max_nodes) and floor > -np.inf \
+                    and not box_bound(fin, max(floor, 0.0))[0].max() <= 0:
+                return -np.inf, boxes + sum(d["ha"].size for d in done) + int(ok.sum())
+            done.append(fin)
+        if ok.all():
+            break
+        box, split_h = take(box, ~ok), (rem_h >= rem_t)[~ok]
+        box = _split(box, split_h, ev)
+        nodes += 2 * split_h.size
+    fin = {k: np.concatenate([d[k] for d in done], axis=-1) for k in done[0]}
+    boxes += fin["ha"].size
+    # one α for all finished boxes: each box's bound increases with α, so the largest α
+    # with every bound negative is the least of the boxes' own rates; it lies between
+    # the lowest goal a box passed and the target (none is proved above a node's rate)
+    norms = _segment_norm_bounds(ev, fin["ha"], fin["hb"])
 
-        def bound(alpha):
-            a_ = alpha[:, None]
-            Flo = np.exp(2 * a_ * lo[:, None]) * Vlo - pth[None]
-            Fhi = np.exp(2 * a_ * hi[:, None]) * Vhi - pth[None]
-            corner = np.maximum(np.maximum(Flo[:, :-1], Flo[:, 1:]),
-                                np.maximum(Fhi[:, :-1], Fhi[:, 1:])).max(axis=1)
-            rem = (wh ** 2 * mhh(alpha, hi, d0, d1, d2)
-                   + wt ** 2 * _theta_curvature(np.exp(2 * alpha * hi), ev.P, d0, xi)) / 8
-            return corner + rem * (1 + 1e-12) + fp
+    def holds(a):
+        return box_bound(fin, a, norms)[0].max() <= 0
 
-        top = np.where(np.isfinite(node), np.maximum(node, 0.0), 10.0)
-        alpha = _bisect_increasing(bound, top, iters=32)
-        a0 = np.maximum(alpha, 0.0)
-        split_h = wh ** 2 * mhh(a0, hi, d0, d1, d2) >= \
-            wt ** 2 * _theta_curvature(np.exp(2 * a0 * hi), ev.P, d0, xi)
-        return alpha, node, split_h
-
-    nodes, done = 0, []
-    while cells:
-        results = {}
-        for n in sorted({c[2] for c in cells}):
-            idx = [i for i, c in enumerate(cells) if c[2] == n]
-            lo = np.array([cells[i][0] for i in idx])
-            hi = np.array([cells[i][1] for i in idx])
-            alpha_g, node_g, split_g = group_rates(lo, hi, n)
-            nodes += 2 * (n + 1) * len(idx)
-            for j, i in enumerate(idx):
-                results[i] = (float(alpha_g[j]), float(node_g[j]), bool(split_g[j]))
-        out = [results[i] for i in range(len(cells))]
-        target = min([cap] + [o[1] for o in out] + [d[3] for d in done])
-        # what a cell proves never exceeds max(its node rate, 0), nor a finished cell's
-        if target < floor or (done and min(d[2] for d in done) < floor):
-            return -np.inf, boxes + sum(d[4] for d in done)
-        retry = []
-        for (lo, hi, n), (alpha, node, split_h) in zip(cells, out, strict=True):
-            if alpha >= target - tol or nodes > max_nodes:
-                done.append((lo, hi, alpha, node, n))
-            elif split_h:
-                mid = 0.5 * (lo + hi)
-                retry += [(lo, mid, n), (mid, hi, n)]
-            else:
-                retry.append((lo, hi, 2 * n))
-        cells = retry
-    alpha = min(cap, min(d[2] for d in done))
-    boxes += sum(d[4] for d in done)
+    lo, hi = least, min(cap, target)
+    if not holds(lo):  # boxes finished only by the budget
+        lo = -np.inf if not holds(0.0) else 0.0
+        hi = least
+    if holds(hi):
+        lo = hi
+    for _ in range(40 if lo == 0.0 else 24):
+        if not (lo > -np.inf and hi - lo > 1e-12 * max(1.0, hi)):
+            break
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if holds(mid) else (lo, mid)
+    alpha = min(lo, cap)
     if h_min == 0 and alpha > 0:
         # the strip (0, h_s], h_s the first cell's edge: F ≤ h(g + (h_s/2) M_hh) there
-        hs = min(d[0] for d in done)
+        hs = edges[0]
         d0, d1, d2, _ = _segment_norm_bounds(ev, np.array([0.0]), np.array([hs]))
 
         def strip_total(a):
@@ -447,3 +466,28 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
 
         alpha = min(alpha, float(_bisect_increasing(strip_total, np.array([alpha]))[0]))
     return float(alpha), boxes
+
+
+def _split(box, split_h, ev):
+    """Each box halved in h (where ``split_h``) or in θ; a half keeps the two corner
+    values it shares with its parent, and the two new corners are evaluated once."""
+    sh, st = split_h, ~split_h
+    ha, hb, ta, tb = box["ha"], box["hb"], box["ta"], box["tb"]
+    hm, tm = 0.5 * (ha[sh] + hb[sh]), 0.5 * (ta[st] + tb[st])
+    nh = hm.size
+    new = ev.point_values(np.concatenate([hm, hm, ha[st], hb[st]]),
+                          np.concatenate([ta[sh], tb[sh], tm, tm]))
+    out = dict(ha=np.concatenate([ha[sh], hm, ha[st], ha[st]]),
+               hb=np.concatenate([hm, hb[sh], hb[st], hb[st]]),
+               ta=np.concatenate([ta[sh], ta[sh], ta[st], tm]),
+               tb=np.concatenate([tb[sh], tb[sh], tm, tb[st]]))
+    for key, n in zip(("Vu", "V", "p"), new, strict=True):
+        X = box[key]
+        ma, mb = n[:nh], n[nh:2 * nh]  # (h_mid, θa), (h_mid, θb)
+        la, lb = n[2 * nh:2 * nh + tm.size], n[2 * nh + tm.size:]  # (a, θ_mid), (b, θ_mid)
+        Xh, Xt = X[:, sh], X[:, st]
+        out[key] = np.concatenate([np.stack([Xh[0], Xh[1], ma, mb]),
+                                   np.stack([ma, mb, Xh[2], Xh[3]]),
+                                   np.stack([Xt[0], la, Xt[2], lb]),
+                                   np.stack([la, Xt[1], lb, Xt[3]])], axis=1)
+    return out

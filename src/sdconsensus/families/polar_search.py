@@ -38,8 +38,18 @@ from sdconsensus.settings import CertificationSettings
 
 #: default order K of the trigonometric polynomial
 DEFAULT_ORDER = CertificationSettings.order
-#: θ points of the search's grid on [0, π)
+#: θ points of the search's grid on [0, π) at order 8 and below
 SEARCH_THETA = 64
+
+
+def search_size(order):
+    """θ points and uniform h cells of the search's grid for order ``K``.
+
+    A polynomial of order K oscillates 2K times on [0, π), and the programme constrains
+    it only at the grid's points: its p can dip between them by what the verification
+    then takes off.  The grid grows with K (8K θ points, 2K cells; 64 and 16 up to K = 8).
+    """
+    return max(SEARCH_THETA, 8 * int(order)), max(16, 2 * int(order))
 
 
 class PolarFamily(ConicFamily):
@@ -52,8 +62,9 @@ class PolarFamily(ConicFamily):
         Maximal sampling interval (s).
     order : int
         Order K of the trigonometric polynomial (K = 1: quadratic functions).
-    cells : int
-        Uniform h points of the search grid (:func:`lifted.search_grid`).
+    cells : int, optional
+        Uniform h points of the search grid (:func:`lifted.search_grid`); default from
+        :func:`search_size`, as the grid's θ points.
     h_min : float
         Smallest admissible interval (s); 0 admits arbitrarily short ones.
     """
@@ -62,7 +73,7 @@ class PolarFamily(ConicFamily):
     valid = True
     OPTIONS = ("order", "h_min")
 
-    def __init__(self, A, B, tau_bar, cells=16, order=DEFAULT_ORDER, h_min=0.0,
+    def __init__(self, A, B, tau_bar, cells=None, order=DEFAULT_ORDER, h_min=0.0,
                  margin=DEFAULT_MARGIN, backend="clarabel", solver="CLARABEL",
                  fallback=DEFAULT_FALLBACK, verify_tol=1e-3):
         super().__init__(margin)
@@ -75,9 +86,12 @@ class PolarFamily(ConicFamily):
             raise ValueError(f"tau_bar must be > 0, got {tau_bar!r}")
         domains.check_h_min(h_min, tau_bar)
         self.tau_bar, self.order, self.h_min = float(tau_bar), int(order), float(h_min)
-        self.cells, self.verify_tol = int(cells), float(verify_tol)
+        self.theta, default_cells = search_size(self.order)
+        self.cells = default_cells if cells is None else int(cells)
+        self.verify_tol = float(verify_tol)
         self.backend, self.solver, self.fallback = backend, solver, fallback
         self._programs = {}
+        self._nodes = (None, {})
 
     # one programme per mode: the rows depend on λ through the angles of Φ(h)u
     def _program(self, lam):
@@ -88,32 +102,33 @@ class PolarFamily(ConicFamily):
         Acl = self.A + Bd
         K = self.order
         n = 2 * K + 1
-        th = np.pi * np.arange(SEARCH_THETA) / SEARCH_THETA
+        nt = self.theta
+        th = np.pi * np.arange(nt) / nt
         U = unit_vectors(th)
         F = basis(th, K)
         h = search_grid(self.tau_bar, self.cells)
         h = h[h >= self.h_min]
         if self.h_min > 0 and (h.size == 0 or h[0] > self.h_min):
             h = np.concatenate([[self.h_min], h])
-        zero = np.zeros((SEARCH_THETA, 1))
+        zero = np.zeros((nt, 1))
 
         def rows(M):
             return np.concatenate([M, zero], axis=1)
 
-        blocks = [{"kind": "rows", "size": SEARCH_THETA, "C0": rows(F), "Cp": {}}]
+        blocks = [{"kind": "rows", "size": nt, "C0": rows(F), "Cp": {}}]
         scales = [1.0]
         if self.h_min == 0:
             a1 = np.einsum("ij,jk,ik->i", U, Acl, U)
             a2 = np.einsum("ij,jk,ik->i", unit_vectors(th + np.pi / 2), Acl, U)
             ct = -(2 * a1[:, None] * F + a2[:, None] * basis(th, K, 1))
-            blocks.append({"kind": "rows", "size": SEARCH_THETA, "C0": rows(ct),
+            blocks.append({"kind": "rows", "size": nt, "C0": rows(ct),
                            "Cp": {0: rows(-2 * F)}})
             scales.append(1.0)
         Y = np.einsum("hab,ib->hia", interval_map(self.A, Bd, h), U)
         r2 = (Y ** 2).sum(-1)
         phi = np.arctan2(Y[..., 1], Y[..., 0])
         for j in range(h.size):
-            blocks.append({"kind": "rows", "size": SEARCH_THETA,
+            blocks.append({"kind": "rows", "size": nt,
                            "C0": rows(-r2[j][:, None] * basis(phi[j], K)),
                            "Cp": {1 + j: rows(F)}})
             scales.append(h[j] / self.tau_bar)
@@ -151,6 +166,14 @@ class PolarFamily(ConicFamily):
         return PolarCertificate(float("nan"), float(lam), c, self.order, float(alpha),
                                 solution.t, 0, checked)
 
+    def _enclosures(self, lam):
+        """The interval enclosures of Φ(h) for mode ``lam``, shared by its candidates'
+        verifications; only the last mode's are kept."""
+        key = float(lam)
+        if self._nodes[0] != key:
+            self._nodes = (key, {})
+        return self._nodes[1]
+
     def finalize(self, lam, result, floor=None, candidates=2):
         """Verify the candidates of the largest tested α; report the best verified rate.
 
@@ -170,7 +193,8 @@ class PolarFamily(ConicFamily):
             nonlocal best
             rate, boxes = polar_rate(cand.coef, self.order, self.A, float(lam) * self.B,
                                      self.tau_bar, h_min=self.h_min, tol=self.verify_tol,
-                                     floor=least if best is None else max(least, best.alpha))
+                                     floor=least if best is None else max(least, best.alpha),
+                                     nodes=self._enclosures(lam))
             if rate >= 0 and (best is None or rate > best.alpha):
                 best = dataclasses.replace(cand, alpha=rate, boxes=boxes)
 
