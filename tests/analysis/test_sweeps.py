@@ -136,3 +136,50 @@ def test_each_configuration_gets_one_bracket_over_its_methods():
     assert at2["width"].iloc[0] == pytest.approx((0.2961 - 0.2651) / 0.2961)
     at3 = df[df["kd"] == 3.0].iloc[0]
     assert pd.isna(at3["lower"]) and at3["upper"] == -0.1 and pd.isna(at3["width"])
+
+
+def test_refinement_groups_and_the_refined_brackets_in_the_table():
+    """A group is a chunk without its method; the aggregate takes a group's refined
+    bracket by the configuration's exact values (a k_p of twelve digits included) and
+    leaves the cheap one, marked ``no``, where no refined bracket is given."""
+    import pandas as pd
+
+    sw = sweeps.resolve({"kp": [1.0, 0.396850262992], "kd": [2.0], "methods": ["derived",
+                                                                            "lifted"]},
+                        {"graphs": ["paper"], "kp": [1.0], "kd": [2.0], "tau_bar": [1.0],
+                         "variants": ["full"], "methods": ["derived"]})
+    chunks = sweeps.chunks("s", sw)
+    groups = sweeps.groups(chunks)
+    assert len(chunks) == 4 and len(groups) == 2
+    assert all(len(v) == 2 and {chunks[c]["method"] for c in v} == {"derived", "lifted"}
+               for v in groups.values())
+
+    def row(method, kp, alpha):
+        return dict({c: None for c in sweeps.COLUMNS}, sweep="s", graph="paper",
+                    variant="full", method=method, tau_bar=1.0, kp=kp, kd=2.0, h_min=0.0,
+                    alpha=alpha, upper_bound=0.3, valid=True, consistent=True)
+
+    kp = 0.396850262992
+    refined = pd.DataFrame([{"graph": "paper", "variant": "full", "tau_bar": 1.0, "kp": kp,
+                             "kd": 2.0, "h_min": 0.0, "lower": 0.298, "lower_method": "polar:8",
+                             "upper": 0.2999, "width": 0.0063, "worst_sequence": "1",
+                             "refined": "met"}])
+    df = sweeps.aggregate([pd.DataFrame([row("derived", kp, 0.1), row("lifted", kp, 0.2),
+                                         row("lifted", 1.0, 0.25)])], [refined])
+    at = df[df["kp"] == kp]
+    assert set(at["lower"]) == {0.298} and set(at["refined"]) == {"met"}
+    assert set(at["lower_method"]) == {"polar:8"} and set(at["upper"]) == {0.2999}
+    other = df[df["kp"] == 1.0].iloc[0]
+    assert other["lower"] == 0.25 and other["refined"] == "no"
+
+
+def test_a_large_graph_is_not_refined_mode_by_mode():
+    import pandas as pd
+
+    spec = "erdos_renyi:81:0.1:1"
+    assert sweeps.graph_modes(spec)[2] is not None  # certified from its enclosure
+    row = dict({c: None for c in sweeps.COLUMNS}, sweep="s", graph=spec, variant="full",
+               method="derived", tau_bar=1.0, kp=1.0, kd=2.0, h_min=0.0, alpha=0.18,
+               upper_bound=0.34, valid=True, consistent=True)
+    out = sweeps.refine_group([pd.DataFrame([row])])
+    assert list(out["refined"]) == ["large"] and out["lower"].iloc[0] == 0.18

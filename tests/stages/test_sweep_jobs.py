@@ -32,10 +32,29 @@ def test_chunks_aggregate_and_figure(tmp_path, capsys, saved):
     direct = min(fam.max_alpha(lam, tol=1e-3).alpha for lam in lams)
     assert first["alpha"].iloc[0] == pytest.approx(direct, abs=2e-3)
 
+    # each τ̄ is its own refinement group (one chunk each here)
+    bracket_paths = []
+    for tau, chunk in zip((0.5, 1.0), chunk_paths, strict=True):
+        group = sweeps.group_name("paper", "full", tau, 1.0)
+        bracket_paths.append(str(tmp_path / f"brackets_{group}.csv"))
+        sweep_jobs.sweep_refine(chunks=[chunk], table=bracket_paths[-1], certification=CERT,
+                                search=SearchSettings(n_grid=50, search_length=2,
+                                                      search_starts=2),
+                                bracket=BracketSettings(), sweep="s", group=group)
+    refined = pd.read_csv(bracket_paths[1])
+    assert list(refined.columns) == sweeps.BRACKET_COLUMNS and len(refined) == 1
+    # derived alone leaves the paper point 52 % wide; the refinement's longer search finds
+    # the bound 0.29615 and polar of order 8 brings the lower side to 1.0 % below it
+    assert refined["lower_method"].iloc[0] == "polar:8"
+    assert refined["upper"].iloc[0] == pytest.approx(0.29615, abs=5e-5)
+    assert refined["width"].iloc[0] < 0.012 and refined["refined"].iloc[0] in ("met", "budget")
+
     table = tmp_path / "s.csv"
-    sweep_jobs.sweep_aggregate(chunks=chunk_paths[::-1], table=str(table), sweep="s")
+    sweep_jobs.sweep_aggregate(chunks=chunk_paths[::-1], brackets=bracket_paths, table=str(table),
+                               sweep="s")
     df = pd.read_csv(table)
     assert list(df["tau_bar"]) == [0.5, 1.0]  # sorted, whatever the order of the chunks
+    assert df["lower"].iloc[1] == pytest.approx(refined["lower"].iloc[0], abs=1e-9)
     line = capsys.readouterr().out.strip()
     assert line.startswith("sweep s: 2 configurations, 2 certified")
 

@@ -20,9 +20,43 @@ rule sweep_chunk:
         "../../scripts/job.py"
 
 
+rule sweep_refine:
+    input:
+        chunks=sweep_group_chunk_files,
+    output:
+        table="results/sweeps/{sweep}/brackets/{group}.csv",
+    log:
+        "logs/sweeps/{sweep}/brackets/{group}.log",
+    conda:
+        "../envs/sdconsensus.yaml"
+    resources:
+        runtime=60,
+        mem_mb=2000,
+    params:
+        certification=lambda wildcards: settings(
+            "certification", tol=SWEEPS[wildcards.sweep]["tol"]
+        ),
+        search=settings("search"),
+        # the paper point's own target and budget are the certificate tables'
+        bracket=settings(
+            "bracket",
+            only=(
+                "soundness_tol",
+                "target",
+                "max_order",
+                "search_length",
+                "search_starts",
+                "min_rate",
+            ),
+        ),
+    script:
+        "../../scripts/job.py"
+
+
 rule sweep_aggregate:
     input:
         chunks=sweep_chunk_files,
+        brackets=sweep_bracket_files,
     output:
         table="results/sweeps/{sweep}.csv",
     log:

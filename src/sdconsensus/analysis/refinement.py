@@ -19,7 +19,8 @@ first: the row keeps the best bracket reached), ``stalled`` (an order did not ra
 lower side, so the higher ones were not tried), ``floor`` (not refined: the upper bound
 lies below ``min_rate``, where a relative width says little and, below zero, nothing can
 be certified) or ``inconsistent`` (a certificate above the bound by more than
-``soundness_tol``: a defect, shown rather than hidden).  Only the budget is fixed, never
+``soundness_tol``: a defect, shown rather than hidden) or, in a sweep, ``large`` (a graph
+certified from its spectrum enclosure, not refined mode by mode).  Only the budget is fixed, never
 a time, so that the same config gives the same rows.
 """
 
@@ -38,7 +39,7 @@ log = logging.getLogger(__name__)
 #: the polar orders the refinement climbs, up to ``BracketSettings.max_order``
 ORDERS = (8, 16, 24, 32)
 #: what a bracket's ``refined`` column may say (see the module docstring)
-REFINED = ("no", "met", "budget", "stalled", "floor", "inconsistent")
+REFINED = ("no", "met", "budget", "stalled", "floor", "inconsistent", "large")
 #: the verification tolerance of a refinement's polar certificate lies in this range (1/s)
 VERIFY_TOL = (2e-5, 1e-3)
 

@@ -8,6 +8,7 @@ the others: only the new chunks and the aggregation rerun.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import logging
 import time
@@ -31,10 +32,16 @@ COLUMNS = ["sweep", "graph", "family", "n", "kp", "kd", "tau_bar", "h_min", "var
 
 #: the aggregated table: the chunks' columns and each configuration's bracket, the same
 #: in every method's row (``lower``: its best valid, consistent certificate over the
-#: sweep's methods; ``upper``: its smallest bound; ``width = (upper − lower)/upper``)
-TABLE_COLUMNS = COLUMNS + ["lower", "lower_method", "upper", "width"]
+#: sweep's methods, or the refinement's; ``upper``: its smallest bound, or the
+#: refinement's; ``width = (upper − lower)/upper``; ``refined``: what the refinement did,
+#: :data:`sdconsensus.analysis.refinement.REFINED`)
+TABLE_COLUMNS = COLUMNS + ["lower", "lower_method", "upper", "width", "worst_sequence",
+                           "refined"]
 #: what identifies a configuration of a sweep (its methods share one bracket)
 CONFIG_KEY = ["graph", "variant", "tau_bar", "kp", "kd", "h_min"]
+#: the columns of a group's refined brackets (:func:`refine_group`)
+BRACKET_COLUMNS = CONFIG_KEY + ["lower", "lower_method", "upper", "width", "worst_sequence",
+                                "refined"]
 
 #: graphs with more distinct modes than this are certified from their spectrum enclosure
 INTERVAL_THRESHOLD = 60
@@ -87,6 +94,21 @@ def chunks(name: str, sweep: dict) -> dict:
                              f"tau_bar {float(tau)!r}, kp {float(kp)!r}) would share the "
                              f"output name {key!r}")
         out[key] = chunk
+    return out
+
+
+def group_name(graph, variant, tau_bar, kp) -> str:
+    """Name of one refinement group: a chunk's name without its method (one-to-one)."""
+    return f"{graphs.slug(graph)}__{variant}__tau{_num(tau_bar)}__kp{_num(kp)}"
+
+
+def groups(sweep_chunks: dict) -> dict:
+    """``{group name: [chunk names]}``: the chunks (one per method) whose configurations
+    share brackets, refined together by :func:`refine_group`."""
+    out = {}
+    for key, c in sweep_chunks.items():
+        out.setdefault(group_name(c["graph"], c["variant"], c["tau_bar"], c["kp"]),
+                       []).append(key)
     return out
 
 
@@ -185,14 +207,81 @@ def run_chunk(chunk: dict, certification: CertificationSettings | None = None,
     return rows
 
 
-def aggregate(frames) -> pd.DataFrame:
+def aggregate(frames, refined=()) -> pd.DataFrame:
     """One sorted table from the chunks' tables, with each configuration's bracket
-    (:data:`TABLE_COLUMNS`)."""
+    (:data:`TABLE_COLUMNS`): the refined one of ``refined`` (frames of
+    :data:`BRACKET_COLUMNS`, from :func:`refine_group`) where given, else the chunks'
+    own, marked ``refined = no``."""
+    df = _chunks(frames)
+    out = pd.concat([df, brackets(df)], axis=1)
+    out["worst_sequence"], out["refined"] = None, "no"
+    ref = [f for f in refined if len(f)]
+    if ref:
+        r = pd.concat(ref, ignore_index=True)
+        key = _keys(out)
+        by = dict(zip(_keys(r), r.to_dict("records"), strict=True))
+        for col in ("lower", "lower_method", "upper", "width", "worst_sequence", "refined"):
+            out[col] = [by[k][col] if k in by else v for k, v in zip(key, out[col], strict=True)]
+    return out[TABLE_COLUMNS]
+
+
+def _chunks(frames) -> pd.DataFrame:
     df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=COLUMNS)
-    df = df[COLUMNS]
-    df = df.sort_values(["graph", "variant", "method", "tau_bar", "kp", "kd"],
-                        kind="mergesort").reset_index(drop=True)
-    return pd.concat([df, brackets(df)], axis=1)[TABLE_COLUMNS]
+    return df[COLUMNS].sort_values(["graph", "variant", "method", "tau_bar", "kp", "kd"],
+                                   kind="mergesort").reset_index(drop=True)
+
+
+def _keys(df) -> list:
+    """Each row's configuration as a tuple of floats and strings, equal across tables."""
+    return [tuple(float(v) if isinstance(v, (int, float, np.floating)) else str(v)
+                  for v in row) for row in df[CONFIG_KEY].itertuples(index=False)]
+
+
+def refine_group(frames, bracket: BracketSettings | None = None,
+                 certification: CertificationSettings | None = None,
+                 search: SearchSettings | None = None, progress=None) -> pd.DataFrame:
+    """The brackets of one group's configurations (one graph, variant, τ̄ and k_p; every
+    k_d), refined to ``bracket.target`` as the curves' network points are
+    (:func:`sdconsensus.analysis.refinement.refine_network`): the cheap bracket of the
+    chunks first, then, where it is wider than the target, a longer sequence search on
+    every mode and polar certificates of rising order on the modes that bind.
+
+    A graph certified from its spectrum enclosure (more than :data:`INTERVAL_THRESHOLD`
+    distinct modes) is not refined mode by mode: its rows say ``refined = large``.
+
+    Returns
+    -------
+    DataFrame with :data:`BRACKET_COLUMNS`, one row per configuration
+    """
+    from sdconsensus.analysis import refinement
+
+    b = BracketSettings() if bracket is None else bracket
+    df = _chunks(frames)
+    cheap = pd.concat([df, brackets(df)], axis=1).drop_duplicates(CONFIG_KEY)
+    rows = []
+    modes = {}
+    for i, r in enumerate(cheap.to_dict("records"), 1):
+        spec = r["graph"]
+        if spec not in modes:
+            modes[spec] = graph_modes(spec)
+        _, lams, interval = modes[spec]
+        lower = None if pd.isna(r["lower"]) else float(r["lower"])
+        start = refinement.Bracket(lower, None if lower is None else r["lower_method"],
+                                   float(r["upper"]), None)
+        if interval is not None:
+            res = dataclasses.replace(start, refined="no" if start.meets(b.target) else "large")
+        else:
+            A, B = system_matrices(r["kp"], r["kd"], r["variant"])
+            res, _ = refinement.refine_network(A, B, mode_parameter(r["variant"], lams), lams,
+                                               r["tau_bar"], start, b.target, b, certification,
+                                               search)
+        rows.append({**{k: r[k] for k in CONFIG_KEY}, "lower": res.lower,
+                     "lower_method": res.lower_method, "upper": res.upper, "width": res.width,
+                     "worst_sequence": res.worst_sequence, "refined": res.refined})
+        if progress:
+            progress(f"kd {i}/{len(cheap)} = {r['kd']:g}: [{res.lower}, {res.upper}] "
+                     f"{res.refined} ({res.lower_method})")
+    return pd.DataFrame(rows, columns=BRACKET_COLUMNS)
 
 
 def brackets(df: pd.DataFrame) -> pd.DataFrame:
