@@ -91,7 +91,7 @@ curves:
   tau_bar: 1.0
   lambda_points: 81
   tau_bars: {start: 0.05, stop: 2.05, num: 41}
-  methods: [printed, derived, lifted]   # polar costs about 0.5 s a mode: add it if wanted
+  methods: [printed, derived, lifted]   # polar costs about 0.2 s a mode: add it if wanted
   search_length: 6   # the curves' bounds: a shorter burst search (see bounds)
   search_starts: 3
   tol: 1.0e-3        # search tolerance of the curves (figure resolution)

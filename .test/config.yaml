@@ -20,6 +20,7 @@ bracket:           # a small refinement budget: one low polar order, a short sea
   target: 0.05
   paper_point: 0.02
   max_order: 4
+  paper_order: 4
   search_length: 4
   search_starts: 4
 curves:

@@ -102,6 +102,9 @@ def test_shared_enclosures_and_the_subdivision(full_lam2):
     kept = dict(nodes)
     again = polar.polar_rate(c.coef, c.order, A, Bd, 1.0, tol=1e-4, nodes=nodes)
     assert again == alone and all(nodes[h] is kept[h] for h in kept)
+    # the enclosures of one mode never serve another (they would prove a wrong rate)
+    with pytest.raises(ValueError, match="another mode"):
+        polar.polar_rate(c.coef, c.order, A, 0.99 * Bd, 1.0, tol=1e-4, nodes=nodes)
     rate, boxes = alone
     dense = polar.PolarCertificate(0.0, 0.0, c.coef, c.order, 0.0, 0.0)
     assert 0.2935 < rate <= _attained_rate(dense, A, Bd)

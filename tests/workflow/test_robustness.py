@@ -41,7 +41,7 @@ def _small_config(root, seed=None):
     cfg["design"].update(grid=[2, 2], methods=["derived"], variants=["full"], tol=1e-2,
                          widen=0)
     # the refinement's smallest budget: quadratic polar certificates, no longer search
-    cfg["bracket"] = {"max_order": 1, "search_length": 0, "search_starts": 1}
+    cfg["bracket"] = {"max_order": 1, "paper_order": 1, "search_length": 0, "search_starts": 1}
     # constant and short periodic sequences only, a coarse bisection, small images
     cfg["bounds"].update(n_grid=50, sequence_length=1, search_length=0)
     cfg["certify"]["tol"] = 1e-3

@@ -255,8 +255,9 @@ properties:
         default: {start: 0.05, stop: 2.05, num: 41}
       methods:
         description: >
-          Methods drawn in the curves (polar is left out by default: it costs about 0.5 s
-          a mode, and the curves certify several hundred modes).
+          Methods drawn in the curves (polar is left out by default: it costs about 0.2 s
+          a mode, and the curves certify several hundred modes; the refinement adds it
+          where a bracket is too wide).
         type: array
         minItems: 1
         uniqueItems: true

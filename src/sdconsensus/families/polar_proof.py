@@ -178,8 +178,11 @@ class _Evaluator:
         self.S = float(np.abs(self.coef).sum())
         self.nA = float(np.linalg.norm(A, 2)) * (1 + 1e-12)
         # the enclosures depend on the mode only, not on p: a caller verifying several
-        # candidates of one mode passes one dict for all of them
+        # candidates of one mode passes one dict for all of them, which remembers its mode
         self._node = {} if nodes is None else nodes
+        mode = ("mode", np.asarray(A, float).tobytes(), np.asarray(Bd, float).tobytes())
+        if self._node.setdefault("mode", mode) != mode:
+            raise ValueError("nodes: the enclosures of another mode (A, Bd) were passed")
 
     def nodes(self, hs):
         """Per h: Φ in floating point, the rigorous bound on its error, and the norms."""
@@ -393,7 +396,7 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
     box = dict(ha=np.repeat(he[:-1], n0), hb=np.repeat(he[1:], n0),
                ta=np.tile(te[:-1], he.size - 1), tb=np.tile(te[1:], he.size - 1),
                Vu=corners(grid[0]), V=corners(grid[1]), p=corners(grid[2]))
-    nodes, target = he.size * (n0 + 1), cap
+    evaluated, target = he.size * (n0 + 1), cap  # corner values computed (the budget)
 
     def box_bound(bx, alpha, norms=None):
         """Each box's bound on F at the rate ``alpha ≥ 0``, and its two remainders
@@ -420,11 +423,11 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
         goal = max(target - tol, 0.0)
         least = min(least, goal)
         F, rem_h, rem_t = box_bound(box, goal)
-        ok = (F <= 0) | (nodes > max_nodes)
+        ok = (F <= 0) | (evaluated > max_nodes)
         if ok.any():
             fin = take(box, ok)
             # a finished box that fails at the floor bounds the rate below it
-            if (floor > goal or nodes > max_nodes) and floor > -np.inf \
+            if (floor > goal or evaluated > max_nodes) and floor > -np.inf \
                     and not box_bound(fin, max(floor, 0.0))[0].max() <= 0:
                 return -np.inf, boxes + sum(d["ha"].size for d in done) + int(ok.sum())
             done.append(fin)
@@ -432,7 +435,7 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
             break
         box, split_h = take(box, ~ok), (rem_h >= rem_t)[~ok]
         box = _split(box, split_h, ev)
-        nodes += 2 * split_h.size
+        evaluated += 2 * split_h.size
     fin = {k: np.concatenate([d[k] for d in done], axis=-1) for k in done[0]}
     boxes += fin["ha"].size
     # one α for all finished boxes: each box's bound increases with α, so the largest α
