@@ -38,16 +38,16 @@ def test_chunks_aggregate_and_figure(tmp_path, capsys, saved):
         group = sweeps.group_name("paper", "full", tau, 1.0)
         bracket_paths.append(str(tmp_path / f"brackets_{group}.csv"))
         sweep_jobs.sweep_refine(chunks=[chunk], table=bracket_paths[-1], certification=CERT,
-                                search=SearchSettings(n_grid=50, search_length=2,
-                                                      search_starts=2),
                                 bracket=BracketSettings(), sweep="s", group=group)
     refined = pd.read_csv(bracket_paths[1])
     assert list(refined.columns) == sweeps.BRACKET_COLUMNS and len(refined) == 1
-    # derived alone leaves the paper point 52 % wide; the refinement's longer search finds
-    # the bound 0.29615 and polar of order 8 brings the lower side to 1.0 % below it
+    # derived alone leaves the paper point far from its bound; polar of order 8 brings the
+    # lower side to 0.2931, and the upper side stays the chunk's (a short search here)
+    chunk = pd.read_csv(chunk_paths[1])
     assert refined["lower_method"].iloc[0] == "polar:8"
-    assert refined["upper"].iloc[0] == pytest.approx(0.29615, abs=5e-5)
-    assert refined["width"].iloc[0] < 0.012 and refined["refined"].iloc[0] in ("met", "budget")
+    assert refined["lower"].iloc[0] == pytest.approx(0.2931, abs=2e-4)
+    assert refined["upper"].iloc[0] == chunk["upper_bound"].iloc[0]
+    assert refined["refined"].iloc[0] in ("met", "budget")
 
     table = tmp_path / "s.csv"
     sweep_jobs.sweep_aggregate(chunks=chunk_paths[::-1], brackets=bracket_paths, table=str(table),

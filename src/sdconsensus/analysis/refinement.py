@@ -145,10 +145,13 @@ def refine_mode(A, B, factor, tau_bar, start: Bracket, target,
                    search)[0]
 
 
-def _refine(A, B, factors, tau_bar, start, target, certify, bracket, certification, search):
+def _refine(A, B, factors, tau_bar, start, target, certify, bracket, certification, search,
+            longer_search=True):
     """What :func:`refine_mode` and :func:`refine_network` share: the floor, the longer
     search on every mode's upper side, and the climb of polar orders, in which
     ``certify(family, tol, bracket, uppers) -> (alpha, binding λ)`` proves the lower side.
+    Without ``longer_search`` the upper side stays the start's, and the modes are taken
+    in the order of their constant-sampling bounds.
 
     Returns ``(Bracket, binding λ of the last order that raised the lower side)``.
     """
@@ -163,7 +166,12 @@ def _refine(A, B, factors, tau_bar, start, target, certify, bracket, certificati
         return out, None
     uppers = []
     for f in factors:
-        r = bounds.mode_upper_bound(A, float(f) * np.asarray(B, float), tau_bar, _search(s, b))
+        Bd = float(f) * np.asarray(B, float)
+        if not longer_search:  # only to order the modes: cheap, exact for constant h
+            uppers.append(bounds.constant_sampling_bound(Bd=Bd, A=A, tau_bar=tau_bar,
+                                                         h_min=c.h_min).upper_bound)
+            continue
+        r = bounds.mode_upper_bound(A, Bd, tau_bar, _search(s, b))
         uppers.append(r["upper_bound"])
         out.lower_upper(r["upper_bound"], r["worst_sequence"])
     binding, ladder, stalled = None, orders(b.max_order), False
@@ -194,12 +202,14 @@ def _judged(out: Bracket, bracket: BracketSettings) -> Bracket:
 def refine_network(A, B, factors, lambdas, tau_bar, start: Bracket, target,
                    bracket: BracketSettings | None = None,
                    certification: CertificationSettings | None = None,
-                   search: SearchSettings | None = None) -> tuple[Bracket, float | None]:
+                   search: SearchSettings | None = None,
+                   longer_search=True) -> tuple[Bracket, float | None]:
     """Refine the bracket of a network (the minimum over its modes) to ``target``.
 
-    The upper side takes the longer search on every mode; the lower side polar
-    certificates of rising order over all modes, taken in order of their bounds so that
-    only the binding ones are searched to the end (:func:`mode_tables.network_max_alpha`).
+    The upper side takes the longer search on every mode (unless ``longer_search`` is
+    False: the start's bound stands); the lower side polar certificates of rising order
+    over all modes, taken in order of their bounds so that only the binding ones are
+    searched to the end (:func:`mode_tables.network_max_alpha`).
 
     Returns
     -------
@@ -212,7 +222,7 @@ def refine_network(A, B, factors, lambdas, tau_bar, start: Bracket, target,
                                              factors=list(factors))
 
     return _refine(A, B, factors, tau_bar, start, target, certify, bracket, certification,
-                   search)
+                   search, longer_search)
 
 
 # -- the curves' brackets ----------------------------------------------------------

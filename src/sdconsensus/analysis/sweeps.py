@@ -35,13 +35,11 @@ COLUMNS = ["sweep", "graph", "family", "n", "kp", "kd", "tau_bar", "h_min", "var
 #: sweep's methods, or the refinement's; ``upper``: its smallest bound, or the
 #: refinement's; ``width = (upper − lower)/upper``; ``refined``: what the refinement did,
 #: :data:`sdconsensus.analysis.refinement.REFINED`)
-TABLE_COLUMNS = COLUMNS + ["lower", "lower_method", "upper", "width", "worst_sequence",
-                           "refined"]
+TABLE_COLUMNS = COLUMNS + ["lower", "lower_method", "upper", "width", "refined"]
 #: what identifies a configuration of a sweep (its methods share one bracket)
 CONFIG_KEY = ["graph", "variant", "tau_bar", "kp", "kd", "h_min"]
 #: the columns of a group's refined brackets (:func:`refine_group`)
-BRACKET_COLUMNS = CONFIG_KEY + ["lower", "lower_method", "upper", "width", "worst_sequence",
-                                "refined"]
+BRACKET_COLUMNS = CONFIG_KEY + ["lower", "lower_method", "upper", "width", "refined"]
 
 #: graphs with more distinct modes than this are certified from their spectrum enclosure
 INTERVAL_THRESHOLD = 60
@@ -214,13 +212,13 @@ def aggregate(frames, refined=()) -> pd.DataFrame:
     own, marked ``refined = no``."""
     df = _chunks(frames)
     out = pd.concat([df, brackets(df)], axis=1)
-    out["worst_sequence"], out["refined"] = None, "no"
+    out["refined"] = "no"
     ref = [f for f in refined if len(f)]
     if ref:
         r = pd.concat(ref, ignore_index=True)
         key = _keys(out)
         by = dict(zip(_keys(r), r.to_dict("records"), strict=True))
-        for col in ("lower", "lower_method", "upper", "width", "worst_sequence", "refined"):
+        for col in ("lower", "lower_method", "upper", "width", "refined"):
             out[col] = [by[k][col] if k in by else v for k, v in zip(key, out[col], strict=True)]
     return out[TABLE_COLUMNS]
 
@@ -239,12 +237,14 @@ def _keys(df) -> list:
 
 def refine_group(frames, bracket: BracketSettings | None = None,
                  certification: CertificationSettings | None = None,
-                 search: SearchSettings | None = None, progress=None) -> pd.DataFrame:
+                 progress=None) -> pd.DataFrame:
     """The brackets of one group's configurations (one graph, variant, τ̄ and k_p; every
-    k_d), refined to ``bracket.target`` as the curves' network points are
-    (:func:`sdconsensus.analysis.refinement.refine_network`): the cheap bracket of the
-    chunks first, then, where it is wider than the target, a longer sequence search on
-    every mode and polar certificates of rising order on the modes that bind.
+    k_d), refined to ``bracket.target`` on the lower side as the curves' network points
+    are (:func:`sdconsensus.analysis.refinement.refine_network`): the cheap bracket of the
+    chunks first, then, where it is wider than the target, polar certificates of rising
+    order on the modes that bind.  The upper side stays the chunks' bound (the sequence
+    search of every bound of the project): the longer search would double the cost of a
+    sweep, which has many more points than the curves.
 
     A graph certified from its spectrum enclosure (more than :data:`INTERVAL_THRESHOLD`
     distinct modes) is not refined mode by mode: its rows say ``refined = large``.
@@ -274,10 +274,10 @@ def refine_group(frames, bracket: BracketSettings | None = None,
             A, B = system_matrices(r["kp"], r["kd"], r["variant"])
             res, _ = refinement.refine_network(A, B, mode_parameter(r["variant"], lams), lams,
                                                r["tau_bar"], start, b.target, b, certification,
-                                               search)
+                                               longer_search=False)
         rows.append({**{k: r[k] for k in CONFIG_KEY}, "lower": res.lower,
                      "lower_method": res.lower_method, "upper": res.upper, "width": res.width,
-                     "worst_sequence": res.worst_sequence, "refined": res.refined})
+                     "refined": res.refined})
         if progress:
             progress(f"kd {i}/{len(cheap)} = {r['kd']:g}: [{res.lower}, {res.upper}] "
                      f"{res.refined} ({res.lower_method})")

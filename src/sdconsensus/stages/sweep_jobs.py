@@ -22,14 +22,14 @@ def sweep_chunk(*, table, values, certification, search, bracket, sweep, chunk):
     log.info("chunk done in %.2f s", time.perf_counter() - start)
 
 
-def sweep_refine(*, chunks, table, certification, search, bracket, sweep, group):
+def sweep_refine(*, chunks, table, certification, bracket, sweep, group):
     import pandas as pd
 
     start = time.perf_counter()
     log.info("group %s of sweep %s: brackets of %d chunks, refined to %g", group, sweep,
              len(chunks), bracket.target)
     df = sweeps_lib.refine_group([pd.read_csv(p) for p in chunks], bracket, certification,
-                                 search, progress=log.info)
+                                 progress=log.info)
     io.write_csv(table, df)  # full precision: the aggregate matches its rows by value
     log.info("group done in %.2f s: %s", time.perf_counter() - start,
              ", ".join(f"{n} {k}" for k, n in df["refined"].value_counts().sort_index().items()))
@@ -39,7 +39,7 @@ def sweep_aggregate(*, chunks, brackets, table, sweep):
     import pandas as pd
 
     df = sweeps_lib.aggregate([pd.read_csv(p) for p in chunks],
-                              [pd.read_csv(p, dtype={"worst_sequence": str}) for p in brackets])
+                              [pd.read_csv(p) for p in brackets])
     io.write_csv(table, df, float_format="%.10g")
     line = sweeps_lib.summary_line(sweep, df)
     log.info(line)
