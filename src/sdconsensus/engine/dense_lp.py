@@ -66,7 +66,7 @@ def _solve(q, A, b, ineq, tol, max_iter):
     Ai, bi = A[ineq], b[ineq]
     Ae, be = A[~ineq], b[~ineq]
     m, n, me = Ai.shape[0], A.shape[1], Ae.shape[0]
-    scale_p = 1.0 + max(np.abs(b).max(initial=0.0), 0.0)
+    scale_p = 1.0 + np.abs(b).max(initial=0.0)
     scale_d = 1.0 + np.abs(q).max(initial=0.0)
     # start: the least-squares point of the equalities, slacks and duals at least 1
     z = np.zeros(n)
@@ -84,20 +84,18 @@ def _solve(q, A, b, ineq, tol, max_iter):
         if (np.abs(rd).max() <= tol * scale_d and np.abs(rp).max(initial=0) <= tol * scale_p
                 and np.abs(re).max(initial=0) <= tol * scale_p
                 and gap <= tol * (1.0 + abs(float(q @ z)))):
-            return LPResult("solved", z, _slacks(A, b, z, ineq, s), _duals(ineq, y, ye), it)
+            return LPResult("solved", z, _slacks(ineq, s), _duals(ineq, y, ye), it)
         d = y / s
         M = Ai.T @ (d[:, None] * Ai)
         K = np.zeros((n + me, n + me))
         K[:n, :n], K[:n, n:], K[n:, :n] = M, Ae.T, Ae
-        try:
-            lu = _factor(K)
-        except (np.linalg.LinAlgError, ValueError):
-            return LPResult("singular normal equations", None, None, None, it)
+        if not np.all(np.isfinite(K)):
+            return LPResult("non-finite normal equations", None, None, None, it)
 
-        def step(rc, lu=lu, d=d, rd=rd, rp=rp, re=re, s=s, y=y):
+        def step(rc, K=K, d=d, rd=rd, rp=rp, re=re, s=s, y=y):
             # Δy = D(AΔz + rp) − S⁻¹rc on the inequalities; the normal equations in (Δz, Δy_e)
             rhs = np.concatenate([-rd - Ai.T @ (d * rp - rc / s), -re])
-            sol = _lu_solve(lu, rhs)
+            sol = np.linalg.solve(K, rhs)  # 20 × 20: directly, twice an iteration
             dz, dye = sol[:n], sol[n:]
             dy = d * (Ai @ dz + rp) - rc / s
             ds = -(rc + s * dy) / y
@@ -116,8 +114,8 @@ def _solve(q, A, b, ineq, tol, max_iter):
     return LPResult("max iterations", None, None, None, max_iter)
 
 
-def _slacks(A, b, z, ineq, s):
-    out = np.zeros(b.size)
+def _slacks(ineq, s):
+    out = np.zeros(ineq.size)
     out[ineq] = s
     return out
 
@@ -132,15 +130,3 @@ def _max_step(v, dv):
     """The largest step a ≤ 1/0.99 keeping ``v + a·dv ≥ 0`` (v > 0)."""
     ratio = np.where(dv < 0, -v / np.where(dv < 0, dv, -1.0), np.inf)
     return float(min(1.0 / 0.99, ratio.min()))
-
-
-def _factor(K):
-    """``K`` itself once it is known to be solvable (a 20 × 20 system is solved directly,
-    twice per iteration, cheaper than through a kept factorisation)."""
-    if not np.all(np.isfinite(K)):
-        raise np.linalg.LinAlgError("non-finite normal equations")
-    return K
-
-
-def _lu_solve(K, rhs):
-    return np.linalg.solve(K, rhs)
