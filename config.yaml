@@ -133,7 +133,7 @@ asynchronous:
   horizon: 60.0      # s
   low: 0.1           # s: the uniform law's lower end and the fast agents' interval
   high: 1.0          # s
-  tol: 1.0e-3        # bisection tolerance of the certificate (1/s)
+  tol: 1.0e-4        # bisection tolerance of the certificate (1/s)
   certify_max_agents: 8
   bound_starts: 4    # random starts of the slowest-schedule search
   search_budget: 150 # schedules each search evaluates (exact periodic products, ~1.5 ms each)

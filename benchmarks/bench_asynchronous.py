@@ -1,13 +1,19 @@
 """Cost of the asynchronous simulator and of the asynchronous certificate.
 
     python benchmarks/bench_asynchronous.py [--agents 2000] [--horizon 20] [--degree 10]
-                                            [--skip-certificate]
+                                            [--skip-certificate] [--tol 1e-3]
+    python benchmarks/bench_asynchronous.py --reach
 
 Simulates the full protocol on a seeded sparse Watts–Strogatz graph with independent
 uniform per-agent broadcast intervals on [τ̄/10, τ̄] (τ̄ = 1 s) and prints events per
 second (every event is one agent's broadcast, so there are about
-``agents · horizon / 0.55`` of them).  Then builds the asynchronous LKF programme of the
-paper's example (position variant) and times the search for its largest rate at τ̄ = 1 s.
+``agents · horizon / 0.55`` of them).  Then builds the asynchronous certificates' programmes
+of the paper's example (position variant; the sawtooth functional of docs/asynchronous.md §3
+and the forward-weighted one of §3a, at h_min = 0 and 0.5 s) and times the search for their
+largest rate at τ̄ = 1 s (the forward one also at tol 1e-4).  ``--reach`` instead prints
+what the forward-weighted certificate reaches on that example: its rate at τ̄ = 0.25, 0.5,
+1 and 2 s (tol 1e-3) and its largest τ̄ at rates 0 and 0.05 (tol 0.01 s), the table of
+docs/asynchronous.md §6.
 """
 
 from __future__ import annotations
@@ -18,7 +24,7 @@ import time
 import numpy as np
 
 from sdconsensus import graphs
-from sdconsensus.asynchronous import AsyncLKF, async_intervals, simulate_async
+from sdconsensus.asynchronous import AsyncLKF, ForwardLKF, async_intervals, simulate_async
 from sdconsensus.simulate import initial_conditions
 
 
@@ -28,7 +34,12 @@ def main():
     ap.add_argument("--horizon", type=float, default=20.0)
     ap.add_argument("--degree", type=int, default=10)
     ap.add_argument("--skip-certificate", action="store_true")
+    ap.add_argument("--tol", type=float, default=1e-3, help="the searches' tolerance (1/s)")
+    ap.add_argument("--reach", action="store_true",
+                    help="the forward certificate's rates over tau_bar and its largest tau_bar")
     args = ap.parse_args()
+    if args.reach:
+        return reach()
     spec = f"watts_strogatz:{args.agents}:{args.degree}:0.1:7"
     adj = graphs.sparse_from_spec(spec)
     rng = np.random.default_rng(1)
@@ -44,15 +55,40 @@ def main():
     if args.skip_certificate:
         return
     adj = graphs.from_spec("paper").adjacency
-    t0 = time.perf_counter()
-    fam = AsyncLKF(adj, 1.0, 2.0, "position", 1.0)
-    t_build = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    res = fam.max_alpha(tol=1e-3)
-    t_search = time.perf_counter() - t0
-    print(f"certificate (paper, position, tau_bar = 1 s): {fam.layout.size} variables, "
-          f"assembled in {t_build:.2f} s; alpha = {res.alpha:.4f} after {res.n_solves} "
-          f"solves in {t_search:.2f} s ({t_search / res.n_solves:.2f} s per solve)")
+    for name, build, search in (
+            ("sawtooth (docs/asynchronous.md 3)",
+             lambda: AsyncLKF(adj, 1.0, 2.0, "position", 1.0), {}),
+            ("forward-weighted (3a)", lambda: ForwardLKF(adj, 1.0, 2.0, "position", 1.0),
+             dict(alpha_max=0.17455)),
+            ("forward-weighted (3a), h_min = 0.5 s",
+             lambda: ForwardLKF(adj, 1.0, 2.0, "position", 1.0, h_min=0.5),
+             dict(alpha_max=0.17455))):
+        for tol in (args.tol, 1e-4) if "3a" in name else (args.tol,):
+            t0 = time.perf_counter()
+            fam = build()
+            t_build = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            res = fam.max_alpha(tol=tol, **search)
+            t_search = time.perf_counter() - t0
+            print(f"{name} certificate (paper, position, tau_bar = 1 s, tol {tol:g}): "
+                  f"{fam.layout.size} variables, assembled in {t_build:.2f} s; "
+                  f"alpha = {res.alpha:.4f} after {res.n_solves} solves in {t_search:.2f} s "
+                  f"({t_search / res.n_solves:.2f} s per solve)", flush=True)
+
+
+def reach():
+    adj = graphs.from_spec("paper").adjacency
+    fam = ForwardLKF(adj, 1.0, 2.0, "position", 1.0)
+    for tau_bar in (0.25, 0.5, 1.0, 2.0):
+        t0 = time.perf_counter()
+        res = fam.max_alpha(tol=1e-3, tau_bar=tau_bar, alpha_max=1.0)
+        print(f"tau_bar = {tau_bar:g} s: certified {res.alpha:.4f} 1/s "
+              f"({res.n_solves} solves, {time.perf_counter() - t0:.1f} s)", flush=True)
+    for alpha in (0.0, 0.05):
+        t0 = time.perf_counter()
+        res = fam.max_tau_bar(alpha=alpha, tau_hi=10.0, tol=0.01)
+        print(f"largest tau_bar certified at rate {alpha:g}: {res.alpha:.2f} s "
+              f"({res.n_solves} solves, {time.perf_counter() - t0:.1f} s)", flush=True)
 
 
 if __name__ == "__main__":

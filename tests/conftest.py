@@ -193,32 +193,35 @@ def drawn(monkeypatch):
 
 @pytest.fixture(scope="session")
 def async_paper_certificate():
-    """The asynchronous certificate of the paper's example (position variant, τ̄ = 1 s) to
-    the tolerance 1e-3 of the command line and the pipeline: about 30 s.  Tests that use
-    it carry ``pytest.mark.xdist_group("async_paper")``."""
+    """The forward-weighted asynchronous certificate of the paper's example (position
+    variant, τ̄ = 1 s) to tolerance 1e-3 (the tests that share it pass 1e-3; the default
+    is 1e-4), searched below the synchronous schedule's exact rate 0.17455: about 60 s.
+    Tests that use it carry ``pytest.mark.xdist_group("async_paper")``."""
     from sdconsensus import asynchronous, graphs
 
-    return asynchronous.certify_async(graphs.from_spec("paper").adjacency, 1.0, 2.0,
-                                      "position", 1.0, tol=1e-3)
+    return asynchronous.certify_forward(graphs.from_spec("paper").adjacency, 1.0, 2.0,
+                                        "position", 1.0, tol=1e-3, alpha_max=0.17455)
 
 
 @pytest.fixture
 def shared_async_certificate(monkeypatch, async_paper_certificate):
     """The asynchronous experiment with that certificate computed once: a call of
-    ``certify_async`` with its arguments returns it (a deterministic function of them);
-    any other call computes."""
+    ``certify_forward`` with its arguments and a cap above the certified rate returns it
+    (the searches differ only in where they start, and both results are re-checked
+    certificates to the same tolerance); any other call computes."""
     from sdconsensus import graphs
     from sdconsensus.asynchronous import experiment
 
-    real, paper = experiment.certify_async, graphs.from_spec("paper").adjacency
+    real, paper = experiment.certify_forward, graphs.from_spec("paper").adjacency
 
-    def once(adj, kp, kd, variant, tau_bar, tol=1e-3, **kw):
+    def once(adj, kp, kd, variant, tau_bar, tol=1e-3, alpha_max=2.0, **kw):
         if (not kw and np.array_equal(np.asarray(adj, float), paper)
-                and (kp, kd, variant, tau_bar, tol) == (1.0, 2.0, "position", 1.0, 1e-3)):
+                and (kp, kd, variant, tau_bar, tol) == (1.0, 2.0, "position", 1.0, 1e-3)
+                and alpha_max > async_paper_certificate.alpha + tol):
             return copy.deepcopy(async_paper_certificate)
-        return real(adj, kp, kd, variant, tau_bar, tol=tol, **kw)
+        return real(adj, kp, kd, variant, tau_bar, tol=tol, alpha_max=alpha_max, **kw)
 
-    monkeypatch.setattr(experiment, "certify_async", once)
+    monkeypatch.setattr(experiment, "certify_forward", once)
 
 
 @pytest.fixture(scope="session")

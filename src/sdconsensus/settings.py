@@ -432,7 +432,7 @@ class AsyncSettings(Settings):
     horizon: float = setting("asynchronous", "horizon", default=60.0, domain="horizon")
     low: float = setting("asynchronous", "low", default=0.1, domain="interval")
     high: float = setting("asynchronous", "high", default=1.0, domain="interval")
-    tol: float = setting("asynchronous", "tol", default=1e-3, domain="tol")
+    tol: float = setting("asynchronous", "tol", default=1e-4, domain="tol")
     certify_max_agents: int = setting("asynchronous", "certify_max_agents", default=8,
                                       domain="async_certify_agents", flag="")
     bound_starts: int = setting("asynchronous", "bound_starts", default=4,

@@ -1,20 +1,14 @@
-"""The asynchronous network certificate (sdconsensus.asynchronous.functional): re-checked at
-every vertex, both relaxations, never for the full protocol, the paper's example, and sound
-against simulations of adversarial and random schedules."""
+"""The sawtooth-weighted asynchronous certificate (sdconsensus.asynchronous.functional):
+re-checked at every vertex, both relaxations, never for the full protocol.  The pipeline's
+certificate on the paper's example is the forward-weighted one (test_forward.py)."""
 
 import numpy as np
 import pytest
 
 from sdconsensus import asynchronous, graphs
 from sdconsensus import asynchronous as asy
-from sdconsensus.simulate import initial_conditions
-
-# one worker computes the paper's certificate for this module and the CLI's (conftest.py)
-pytestmark = pytest.mark.xdist_group("async_paper")
 
 KP, KD = 1.0, 2.0
-PAPER = graphs.from_spec("paper").adjacency
-PI = graphs.spectrum(PAPER).pi
 
 
 def _assert_proves(model, cert):
@@ -60,62 +54,6 @@ def test_full_variant_is_never_certified():
                                  vertices=np.zeros((1, n)))[0]
         assert w @ Om @ w >= -1e-12
     assert asy.AsyncLKF(adj, KP, KD, "full", 1.0).test(0.0).certificate is None
-
-
-@pytest.fixture(scope="module")
-def paper_certificate(async_paper_certificate):
-    """The paper's example, position variant, tau_bar = 1 s: the largest certified rate, to
-    the command line's tolerance 1e-3 (computed once for this module and the ``async``
-    command's test: tests/conftest.py)."""
-    fam = asy.AsyncLKF(PAPER, KP, KD, "position", 1.0)
-    return fam, async_paper_certificate
-
-
-def test_paper_certificate(paper_certificate):
-    fam, res = paper_certificate
-    cert = res.certificate
-    # 0.1671 at tol 1e-3; synchronous: 0.1745 certified, 0.17455 exact
-    assert 0.165 <= res.alpha == cert.alpha <= 0.1675
-    assert res.solver_failures == 0
-    _assert_proves(fam.model, cert)
-    assert 1.0 < cert.constant(fam.model) < 10.0  # overshoot of the disagreement bound
-    # above the slowest asynchronous schedule found (0.17453): must be refused
-    assert fam.feasible(0.175) is None
-
-
-ADVERSARIAL = [("uniform", 0), ("uniform", 1), ("uniform", 2), ("periodic", 0),
-               ("staggered", 0), ("phases", 3), ("mixed", 0), ("fast", 0), ("worst", 0)]
-
-
-@pytest.mark.parametrize("law,seed", ADVERSARIAL)
-def test_certificate_sound_against_simulation(paper_certificate, law, seed):
-    """No run beats the certificate: exactly for eᵀPe, and for the fitted rate.
-
-    ``eᵀPe ≤ e^{−2αt} e(0)ᵀPe(0)`` is what the proof gives (docs/asynchronous.md), checked
-    at every output point with round-off slack only.  The fitted rate is a least-squares
-    slope of log‖disagreement‖ over [24, 120] s; log‖·‖ oscillates within each broadcast
-    interval by a bounded amount and the fit window is finite, so the slope can differ
-    from the asymptotic rate by O(oscillation/window) — about 1e-3 here; we allow
-    0.005 + 3 standard errors.
-    """
-    fam, res = paper_certificate
-    cert = res.certificate
-    horizon = 120.0
-    rng = np.random.default_rng([seed, 99])
-    x0, v0 = initial_conditions(rng, 6)
-    if law == "worst":  # the slowest periodic schedule async_upper_bound found (0.17453)
-        phase = [0.0, 0.0, 0.5, 0.0, 0.5, 0.5]
-        iv = [np.concatenate([[p if p > 0 else 1.0], np.ones(int(horizon) + 1)]) for p in phase]
-    else:
-        iv = asy.async_intervals(rng, 6, 1.0, horizon, law)
-    sim = asy.simulate_async(PAPER, KP, KD, "position", x0, v0, iv, horizon, dense=2)
-    e = fam.model.coordinates(sim.x, sim.v)
-    V = np.einsum("ti,ij,tj->t", e, cert.P, e)
-    bound = np.exp(-2 * cert.alpha * sim.t) * V[0] * (1 + 1e-9) + 1e-24 * V[0]
-    assert np.all(bound >= V)
-    fit = asy.async_decay(sim, PI)
-    assert fit["rate"] >= cert.alpha - (0.005 + 3 * fit["stderr"])
-    assert fit["rate"] > 0.17  # every run observed decays faster than 0.17 (exact >= 0.1745)
 
 
 def test_asynchronous_refuses_the_self_sampled_protocol():

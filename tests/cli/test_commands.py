@@ -87,10 +87,12 @@ def test_design_command_finds_the_optimum_and_compares_with_the_paper(capsys, sh
 
 @pytest.mark.xdist_group("async_paper")
 def test_async_command_certifies_the_position_protocol(capsys, shared_async_certificate):
+    # tol 1e-3 (the default is 1e-4): the certificate shared with tests/asynchronous
     assert main(["async", "--graph", "paper", "--variant", "position", "--runs", "1",
-                 "--laws", "uniform,staggered,fast", "--json"]) == 0
+                 "--laws", "uniform,staggered,fast", "--tol", "1e-3", "--json"]) == 0
     rec = json.loads(capsys.readouterr().out)
-    assert rec["certified"] == pytest.approx(0.1671, abs=2e-3)
+    # the forward-weighted certificate: 0.1727 at tol 1e-3 (the sawtooth one proves 0.1671)
+    assert rec["certified"] == pytest.approx(0.1727, abs=1e-3)
     assert rec["certified"] <= rec["slowest_schedule"] <= 0.17455 + 1e-4
     assert rec["below_certificate"] == 0
     assert set(rec["runs"]) == {"uniform", "staggered", "fast"}

@@ -21,6 +21,10 @@ Which module owns which concept:
   (:class:`AsyncModel`) and the Lyapunov–Krasovskii certificate (vertex matrices,
   separable blocks, :class:`AsyncLKF`, :func:`certify_async`,
   :func:`check_async_certificate`).
+* :mod:`~sdconsensus.asynchronous.forward` — the sharper certificate whose delay terms
+  are weighted by the time to each agent's next broadcast, for intervals in
+  ``[h_min, τ̄]`` (:class:`ForwardLKF`, :func:`certify_forward`,
+  :func:`check_forward_certificate`).
 * :mod:`~sdconsensus.asynchronous.experiment` — the empirical decay of a run, the Monte
   Carlo, the pipeline's experiment record and the table's :func:`summary_row`.
 
@@ -36,6 +40,14 @@ from sdconsensus.asynchronous.experiment import (
     bracket_rows,
     disagreement_norm,
     summary_row,
+)
+from sdconsensus.asynchronous.forward import (
+    ForwardCertificate,
+    ForwardLKF,
+    certify_forward,
+    check_forward_certificate,
+    forward_matrices,
+    forward_vertices,
 )
 from sdconsensus.asynchronous.functional import (
     RELAXATIONS,
@@ -75,7 +87,9 @@ from sdconsensus.asynchronous.simulator import (
 
 __all__ = [
     "ASYNC_LAWS", "FAMILIES", "RELAXATIONS", "VARIANTS", "VERTEX_CHECK_LIMIT",
-    "AsyncCertificate", "AsyncLKF", "AsyncModel", "AsyncSimulation",
+    "AsyncCertificate", "AsyncLKF", "AsyncModel", "AsyncSimulation", "ForwardCertificate",
+    "ForwardLKF", "certify_forward", "check_forward_certificate", "forward_matrices",
+    "forward_vertices",
     "admissible", "async_brackets", "async_decay", "async_experiment", "async_intervals",
     "async_model", "async_monte_carlo", "async_upper_bound", "bracket_rows",
     "broadcast_events", "broadcast_instants", "broadcast_vector", "certify_async",

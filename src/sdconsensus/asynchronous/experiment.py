@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from sdconsensus.analysis.decay import fit_decay
-from sdconsensus.asynchronous.functional import certify_async
+from sdconsensus.asynchronous.forward import certify_forward
 from sdconsensus.asynchronous.schedules import async_intervals
 from sdconsensus.asynchronous.search import async_upper_bound
 from sdconsensus.asynchronous.simulator import AsyncSimulation, simulate_async
@@ -89,9 +89,12 @@ def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
     The Monte Carlo runs of :func:`async_monte_carlo`, the slowest periodic asynchronous
     schedule that :func:`async_upper_bound` finds for the disagreement (intervals in
     ``[search_h_floor, τ̄]``, ``search_budget`` schedules, its ``bound_starts`` random
-    starts and move order drawn from ``default_rng([seed, 1])``), and :func:`certify_async`
-    to the settings' tolerance when ``settings.certify`` and the graph has at most
-    ``settings.certify_max_agents`` agents.
+    starts and move order drawn from ``default_rng([seed, 1])``), and the forward-weighted
+    certificate (:func:`~sdconsensus.asynchronous.forward.certify_forward`, intervals in
+    ``(0, τ̄]``, searched below that schedule's rate) to the settings' tolerance when
+    ``settings.certify`` and the graph has at most ``settings.certify_max_agents`` agents
+    (for the full protocol none exists, docs/asynchronous.md §5(a) and §3a, so none is
+    searched: ``certified`` is None).
 
     Returns
     -------
@@ -117,9 +120,15 @@ def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
     say(f"slowest-schedule search: {bound['rate']:.6f} 1/s after {bound['evaluations']} "
         f"schedules, {time.perf_counter() - t0:.1f} s")
     t0 = time.perf_counter()
-    cert = certify_async(adj, s.kp, s.kd, variant, s.tau_bar, tol=s.tol).alpha if certify \
-        else None
-    if certify:
+    # no sound certificate exceeds the rate of an admissible schedule: search below it
+    cap = max(float(bound["rate"]), s.tol)
+    cert = None
+    if certify and variant == "full":
+        say("certificate: none exists for the full protocol (docs/asynchronous.md 5(a), 3a); "
+            "not searched")
+    elif certify:
+        cert = certify_forward(adj, s.kp, s.kd, variant, s.tau_bar, tol=s.tol,
+                               alpha_max=cap).alpha
         say(f"certificate: {cert} 1/s in {time.perf_counter() - t0:.1f} s")
     return dict(rows=rows, slowest_schedule_rate=float(bound["rate"]),
                 slowest_schedule_period=float(bound["period"]),
@@ -158,8 +167,8 @@ NO_LOWER = {
     "uncomputed": "not computed: the certificate is computed at the experiment's tau_bar "
                   "on its graphs only (about 28 s per graph and tau_bar)",
 }
-LOWER_METHOD = ("certificate: per-agent sawtooth-delay functional (docs/asynchronous.md 3), "
-                "valid for every schedule with intervals in (0, tau_bar], hence in "
+LOWER_METHOD = ("certificate: forward-weighted per-agent functional (docs/asynchronous.md "
+                "3a), valid for every schedule with intervals in (0, tau_bar], hence in "
                 "[h_min, tau_bar]")
 
 

@@ -352,7 +352,7 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--seed", type=_number("seed", "--seed"), default=ASYNC.seed, metavar="N",
                    help="root seed (default the pipeline's)")
     a.add_argument("--tol", type=_number("tol", "--tol"), default=ASYNC.tol, metavar="X",
-                   help="search tolerance of the certificate in 1/s (default 1e-3)")
+                   help="search tolerance of the certificate in 1/s (default 1e-4)")
     a.add_argument("--no-certificate", action="store_true",
                    help="skip the certificate (its LMI grows with the agents)")
     _budget_and_json(a)
