@@ -25,6 +25,7 @@ are split.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -62,6 +63,18 @@ def basis(theta, order, derivative=0):
             p = p * (1j ** derivative * (2.0 * np.arange(1, order + 1)) ** derivative)
         out[..., 1::2] = p.real
         out[..., 2::2] = p.imag
+    return out
+
+
+@functools.lru_cache(maxsize=4)
+def grid_basis(order, n, derivative=0):
+    """:func:`basis` at the angles ``θ_i = πi/n``, i = 0..n (read-only, cached).
+
+    The strip's θ-cells and the positivity grid are the same for every ``p`` of an order:
+    a mode's candidates, and every mode, share these rows instead of recomputing them.
+    """
+    out = basis(np.pi * np.arange(n + 1) / n, order, derivative)
+    out.setflags(write=False)
     return out
 
 
@@ -293,8 +306,8 @@ def _strip_terms(ev, Acl, n):
     U = unit_vectors(th)
     a1 = np.einsum("ij,jk,ik->i", U, Acl, U)
     a2 = np.einsum("ij,jk,ik->i", unit_vectors(th + np.pi / 2), Acl, U)
-    p = basis(th, ev.order) @ ev.coef
-    dp = basis(th, ev.order, 1) @ ev.coef
+    p = grid_basis(ev.order, n) @ ev.coef
+    dp = grid_basis(ev.order, n, 1) @ ev.coef
     g0 = 2 * a1 * p + a2 * dp
     m1 = abs(Acl[0, 0] + Acl[1, 1]) / 2
     r1 = math.hypot(Acl[0, 0] - Acl[1, 1], Acl[0, 1] + Acl[1, 0]) / 2
@@ -344,8 +357,7 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
     fp = 64 * _U * ev.S + 1e-12 * (1 + ev.S)
     # positivity of p: corners minus the curvature term on a fine θ grid
     nth = 1024
-    th = np.pi * np.arange(nth + 1) / nth
-    pv = ev.p(th)
+    pv = grid_basis(order, nth) @ ev.coef
     if not (np.minimum(pv[:-1], pv[1:]) - (np.pi / nth) ** 2 * P2 / 8 - fp).min() > 0:
         return -np.inf, 0
 
