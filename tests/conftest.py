@@ -214,12 +214,13 @@ def shared_async_certificate(monkeypatch, async_paper_certificate):
 
     real, paper = experiment.certify_forward, graphs.from_spec("paper").adjacency
 
-    def once(adj, kp, kd, variant, tau_bar, tol=1e-3, alpha_max=2.0, **kw):
+    def once(adj, kp, kd, variant, tau_bar, tol=1e-3, alpha_max=2.0, guess=None, **kw):
         if (not kw and np.array_equal(np.asarray(adj, float), paper)
                 and (kp, kd, variant, tau_bar, tol) == (1.0, 2.0, "position", 1.0, 1e-3)
                 and alpha_max > async_paper_certificate.alpha + tol):
             return copy.deepcopy(async_paper_certificate)
-        return real(adj, kp, kd, variant, tau_bar, tol=tol, alpha_max=alpha_max, **kw)
+        return real(adj, kp, kd, variant, tau_bar, tol=tol, alpha_max=alpha_max, guess=guess,
+                    **kw)
 
     monkeypatch.setattr(experiment, "certify_forward", once)
 

@@ -151,6 +151,15 @@ def test_exact_corner_form_is_never_worse(small_certificate):
         asy.ForwardLKF(PATH3, KP, KD, "position", 1.0, relaxation="vertices")
 
 
+def test_a_guess_narrows_the_search_and_a_wrong_one_costs_a_solve(small_certificate):
+    fam, res = small_certificate
+    good = fam.max_alpha(tol=1e-3, alpha_max=0.66, guess=0.5)
+    assert good.alpha == pytest.approx(res.alpha, abs=1e-3) and good.n_solves < res.n_solves
+    wrong = fam.max_alpha(tol=1e-3, alpha_max=0.66, guess=0.62)  # above what it certifies
+    assert wrong.alpha == pytest.approx(res.alpha, abs=1e-3)
+    assert wrong.certificate.checked_margin > 0
+
+
 def test_exact_periodic_maps_respect_the_certificate(small_certificate):
     """At an instant where every agent broadcasts, V = eᵀPe; the theorem gives
     ``e(T)ᵀPe(T) ≤ e^{−2αT} e(0)ᵀPe(0)`` over any period T that starts and ends there, for

@@ -22,6 +22,11 @@ from sdconsensus.asynchronous.simulator import AsyncSimulation, simulate_async
 from sdconsensus.settings import AsyncSettings
 from sdconsensus.simulate import disagreement
 
+#: the certificate's search starts its bracket at this fraction of the slowest schedule's
+#: rate (on the paper's example the certificate is 99 % of it; where it is lower the search
+#: starts again from 0, one solve lost)
+GUESS_FRACTION = 0.95
+
 
 def disagreement_norm(x, v, pi):
     """``‖x − 1πᵀx‖ + ‖v − 1πᵀv‖`` per row (the quantity the project's fits use)."""
@@ -128,7 +133,7 @@ def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
             "not searched")
     elif certify:
         cert = certify_forward(adj, s.kp, s.kd, variant, s.tau_bar, tol=s.tol,
-                               alpha_max=cap).alpha
+                               alpha_max=cap, guess=GUESS_FRACTION * cap).alpha
         say(f"certificate: {cert} 1/s in {time.perf_counter() - t0:.1f} s")
     return dict(rows=rows, slowest_schedule_rate=float(bound["rate"]),
                 slowest_schedule_period=float(bound["period"]),

@@ -407,13 +407,31 @@ class ForwardLKF:
         """A re-checked :class:`ForwardCertificate` of rate ``α`` at ``τ̄``, or None."""
         return self.test(alpha, tau_bar).certificate
 
-    def max_alpha(self, tol=AsyncSettings.tol, alpha_max=2.0, tau_bar=None) -> ModeCertificate:
-        """Largest certified α below ``alpha_max`` at ``τ̄`` (default: the constructor's)."""
+    def max_alpha(self, tol=AsyncSettings.tol, alpha_max=2.0, tau_bar=None,
+                  guess=None) -> ModeCertificate:
+        """Largest certified α below ``alpha_max`` at ``τ̄`` (default: the constructor's).
+
+        ``guess`` (1/s, optional) is a rate likely to be certified: the bracket starts
+        there, which saves solves when it is (a narrow bracket below the cap), and the
+        search starts again from 0 when it is not (one solve lost).
+        """
         tau_bar = self.tau_bar if tau_bar is None else float(tau_bar)
-        # no probe just below the cap: the cap is an upper bound (a schedule's rate), which
-        # a certificate of this form does not reach, so the probe would be a wasted solve
-        return max_alpha(lambda a: self.test(a, tau_bar), float(alpha_max), tol,
-                         margin=self.margin, lam=tau_bar, probe=False)
+
+        def search(lo):
+            # no probe just below the cap: the cap is an upper bound (a schedule's rate),
+            # which a certificate of this form does not reach, so it would be a lost solve
+            return max_alpha(lambda a: self.test(a, tau_bar), float(alpha_max), tol, lo=lo,
+                             margin=self.margin, lam=tau_bar, probe=False)
+
+        if guess is not None and 0 < guess < alpha_max:
+            first = search(float(guess))
+            if first.alpha is not None:
+                return first
+            again = search(0.0)
+            again.n_solves += first.n_solves
+            again.solver_failures += first.solver_failures
+            return again
+        return search(0.0)
 
     def max_tau_bar(self, alpha=0.0, tau_hi=10.0, tol=1e-3) -> ModeCertificate:
         """Largest τ̄ in ``[max(h_min, 1e-3), tau_hi)`` certified at rate α (the result's
@@ -425,6 +443,8 @@ class ForwardLKF:
 
 def certify_forward(adj, kp: float, kd: float, variant: str, tau_bar: float,
                     h_min: float = 0.0, tol: float = AsyncSettings.tol,
-                    alpha_max: float = 2.0, **kw) -> ModeCertificate:
-    """Largest rate certified by :class:`ForwardLKF` (``lam`` holds τ̄)."""
-    return ForwardLKF(adj, kp, kd, variant, tau_bar, h_min, **kw).max_alpha(tol, alpha_max)
+                    alpha_max: float = 2.0, guess=None, **kw) -> ModeCertificate:
+    """Largest rate certified by :class:`ForwardLKF` (``lam`` holds τ̄; ``guess`` as in
+    :meth:`ForwardLKF.max_alpha`)."""
+    return ForwardLKF(adj, kp, kd, variant, tau_bar, h_min, **kw).max_alpha(
+        tol, alpha_max, guess=guess)
