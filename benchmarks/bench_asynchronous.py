@@ -55,15 +55,16 @@ def main():
     if args.skip_certificate:
         return
     adj = graphs.from_spec("paper").adjacency
-    for name, build, search in (
+    # the forward searches below the synchronous schedule's exact rate, also at tol 1e-4
+    for name, build, search, tols in (
             ("sawtooth (docs/asynchronous.md 3)",
-             lambda: AsyncLKF(adj, 1.0, 2.0, "position", 1.0), {}),
+             lambda: AsyncLKF(adj, 1.0, 2.0, "position", 1.0), {}, (args.tol,)),
             ("forward-weighted (3a)", lambda: ForwardLKF(adj, 1.0, 2.0, "position", 1.0),
-             dict(alpha_max=0.17455)),
+             dict(alpha_max=0.17455), (args.tol, 1e-4)),
             ("forward-weighted (3a), h_min = 0.5 s",
              lambda: ForwardLKF(adj, 1.0, 2.0, "position", 1.0, h_min=0.5),
-             dict(alpha_max=0.17455))):
-        for tol in (args.tol, 1e-4) if "3a" in name else (args.tol,):
+             dict(alpha_max=0.17455), (args.tol, 1e-4))):
+        for tol in tols:
             t0 = time.perf_counter()
             fam = build()
             t_build = time.perf_counter() - t0

@@ -33,8 +33,10 @@ from sdconsensus.asynchronous.functional import (
     _block_diag,
     _selectors,
     _stack2,
+    _sym,
     _tr,
     async_model,
+    corner_combinations,
 )
 from sdconsensus.engine import (
     DEFAULT_FALLBACK,
@@ -121,20 +123,32 @@ def forward_matrices(model, alpha, tau_bar, h_min, P, S, R, X, Y, corners=None):
     Returns
     -------
     flow : ndarray, shape (k, 4n − 1, 4n − 1)
-        ``Ω`` at each combination (required ``≺ 0``).
+        ``Ω`` at each combination (required ``≺ 0``, :func:`flow_matrices`).
     positivity : ndarray, shape (2n − 1 + 2n, 2n − 1 + 2n)
-        ``Π = [[P, F̄X_jᵀ …], [F̄X_j, F̄S_j + (F̄/τ̄)R_j] …]`` with ``F̄ = f(τ̄)`` (required
-        ``≻ 0``), so that ``V ≥ eᵀ(P − F̄ Σ X_jᵀ T_j⁻¹ X_j) e``, ``T_j = S_j + R_j/τ̄``.
+        ``Π`` (required ``≻ 0``, :func:`positivity_matrix`).
     """
+    return (flow_matrices(model, alpha, tau_bar, h_min, P, S, R, X, Y, corners),
+            positivity_matrix(model, alpha, tau_bar, P, S, R, X))
+
+
+def flow_matrices(model, alpha, tau_bar, h_min, P, S, R, X, Y, corners=None):
+    """``Ω`` at corner combinations (``corners`` as in :func:`forward_matrices`),
+    shape (k, 4n − 1, 4n − 1)."""
     base0, baseP, Od = _terms(model, P, S, R, X, Y)
     base = base0 + 2.0 * alpha * baseP
     Z = np.array([Y[j] @ np.linalg.solve(R[j], Y[j].T) for j in range(model.n)])
     vert = forward_vertices(alpha, tau_bar, h_min)
     if corners is None:
-        corners = np.array(list(itertools.product(range(len(vert)), repeat=model.n)))
+        corners = next(corner_combinations(model.n, len(vert), step=len(vert) ** model.n))
     tf = vert[np.asarray(corners)]  # (k, n, 2)
-    flow = (base + np.einsum("kj,jab->kab", tf[..., 0], Z)
+    return (base + np.einsum("kj,jab->kab", tf[..., 0], Z)
             + np.einsum("kj,jab->kab", tf[..., 1], np.asarray(Od)))
+
+
+def positivity_matrix(model, alpha, tau_bar, P, S, R, X):
+    """``Π = [[P, F̄X_jᵀ …], [F̄X_j, F̄S_j + (F̄/τ̄)R_j] …]`` with ``F̄ = f(τ̄)``, shape
+    (2n − 1 + 2n, 2n − 1 + 2n): ``Π ≻ 0`` gives ``V ≥ eᵀ(P − F̄ Σ X_jᵀ T_j⁻¹ X_j) e``,
+    ``T_j = S_j + R_j/τ̄``."""
     top = float(weight(alpha, tau_bar))
     n, de = model.n, model.de
     pos = np.zeros((de + 2 * n, de + 2 * n))
@@ -144,7 +158,7 @@ def forward_matrices(model, alpha, tau_bar, h_min, P, S, R, X, Y, corners=None):
         pos[r, :de] = top * X[j]
         pos[:de, r] = top * X[j].T
         pos[r, r] = top * S[j] + (top / tau_bar) * R[j]
-    return flow, pos
+    return pos
 
 
 @dataclasses.dataclass
@@ -195,29 +209,22 @@ def check_forward_certificate(model, tau_bar, h_min, alpha, P, S, R, X, Y, H=Non
     """
     if not (alpha >= 0 and tau_bar > 0 and 0 <= h_min <= tau_bar):
         return -np.inf
-    sym = lambda M: 0.5 * (M + _tr(M))  # noqa: E731
-    P, S, R = (sym(np.asarray(M, float)) for M in (P, S, R))
+    P, S, R = (_sym(np.asarray(M, float)) for M in (P, S, R))
     eigs = [np.linalg.eigvalsh(R).min()]
     if min(eigs) <= 0:
         return float(min(eigs))
+    pos = positivity_matrix(model, alpha, tau_bar, P, S, R, X)
+    eigs.append(np.linalg.eigvalsh(_sym(pos)).min())
     nv = len(forward_vertices(alpha, tau_bar, h_min))
-    count = nv ** model.n
-    _, pos = forward_matrices(model, alpha, tau_bar, h_min, P, S, R, X, Y,
-                              corners=np.zeros((1, model.n), int))
-    eigs.append(np.linalg.eigvalsh(sym(pos)).min())
-    if count <= CORNER_CHECK_LIMIT:
-        step = 1024
-        for start in range(0, count, step):
-            k = np.arange(start, min(start + step, count))
-            corners = (k[:, None] // nv ** np.arange(model.n)[None, :]) % nv
-            flow, _ = forward_matrices(model, alpha, tau_bar, h_min, P, S, R, X, Y,
-                                       corners=corners)
-            eigs.append(-np.linalg.eigvalsh(sym(flow)).max())
+    if nv ** model.n <= CORNER_CHECK_LIMIT:
+        for corners in corner_combinations(model.n, nv):
+            flow = flow_matrices(model, alpha, tau_bar, h_min, P, S, R, X, Y, corners)
+            eigs.append(-np.linalg.eigvalsh(_sym(flow)).max())
         return float(min(eigs))
     if H is None:
         return -np.inf
     for M in forward_separable_blocks(model, alpha, tau_bar, h_min, P, S, R, X, Y, H):
-        eigs.append(-np.linalg.eigvalsh(sym(M)).max())
+        eigs.append(-np.linalg.eigvalsh(_sym(M)).max())
     return float(min(eigs))
 
 

@@ -131,6 +131,24 @@ def _tr(X):
     return np.swapaxes(X, -1, -2)
 
 
+def _sym(X):
+    return 0.5 * (X + _tr(X))
+
+
+def corner_combinations(n, k, step=1024):
+    """Every choice of one of ``k`` corners per agent (``kⁿ`` of them), in chunks.
+
+    Yields index arrays of shape (≤ ``step``, n), combination ``i`` holding agent j's
+    corner ``(i // kʲ) mod k``; the chunks keep the stacks of matrices built from them
+    small.
+    """
+    count = k ** n
+    powers = k ** np.arange(n)
+    for start in range(0, count, step):
+        i = np.arange(start, min(start + step, count))
+        yield (i[:, None] // powers[None, :]) % k
+
+
 def _parts(model, alpha, tau_bar, P, S, R, Y):
     """The pieces of ``Ω(σ)`` (docs/asynchronous.md, eq. (Ω)), for arrays or batches.
 
@@ -176,7 +194,7 @@ def vertex_matrices(model, alpha, tau_bar, P, S, R, Y, vertices=None):
     Z = np.array([(tau_bar / c) * Y[j] @ np.linalg.solve(R[j], Y[j].T)
                   for j in range(model.n)])
     if vertices is None:
-        vertices = np.array(list(itertools.product((0, 1), repeat=model.n)), float)
+        vertices = next(corner_combinations(model.n, 2, step=2 ** model.n))
     m = np.asarray(vertices, float)
     return base + tauO.sum(axis=0) + np.einsum("kj,jab->kab", m, Z - tauO)
 
@@ -220,25 +238,20 @@ def check_async_certificate(model, tau_bar, alpha, P, S, R, Y, H=None):
     """
     if not (alpha >= 0 and 2 * alpha * tau_bar < 1):
         return -np.inf
-    sym = lambda X: 0.5 * (X + _tr(X))  # noqa: E731
-    P, S, R = sym(np.asarray(P, float)), sym(np.asarray(S, float)), sym(np.asarray(R, float))
+    P, S, R = (_sym(np.asarray(X, float)) for X in (P, S, R))
     eigs = [np.linalg.eigvalsh(P).min(), np.linalg.eigvalsh(S).min(),
             np.linalg.eigvalsh(R).min()]
     if min(eigs) <= 0:
         return float(min(eigs))
     if model.n <= VERTEX_CHECK_LIMIT:
-        count = 2 ** model.n
-        step = 1024
-        for start in range(0, count, step):  # in chunks of (dz × dz) matrices
-            m = (np.arange(start, min(start + step, count))[:, None]
-                 >> np.arange(model.n)[None, :]) & 1
+        for m in corner_combinations(model.n, 2):
             Om = vertex_matrices(model, alpha, tau_bar, P, S, R, Y, vertices=m)
-            eigs.append(-np.linalg.eigvalsh(sym(Om)).max())
+            eigs.append(-np.linalg.eigvalsh(_sym(Om)).max())
         return float(min(eigs))
     if H is None:
         return -np.inf
     blocks = separable_blocks(model, alpha, tau_bar, P, S, R, Y, H)
-    eigs += [-np.linalg.eigvalsh(sym(L)).max() for L in blocks]
+    eigs += [-np.linalg.eigvalsh(_sym(L)).max() for L in blocks]
     return float(min(eigs))
 
 
