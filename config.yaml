@@ -138,6 +138,11 @@ asynchronous:
   bound_starts: 4    # random starts of the slowest-schedule search
   search_budget: 150 # schedules each search evaluates (exact periodic products, ~1.5 ms each)
   search_h_floor: 0.01  # s: the shortest interval the search uses when h_min is below it
+  # The full protocol's certificate with a minimum broadcast interval (docs/asynchronous.md
+  # 3b), on the experiment's graphs at its tau_bar, for every bracket_h_min > 0.
+  clocked_degree: 4  # even degree of the clock dependence
+  clocked_pieces: 2  # pieces of [h_min, tau_bar]
+  clocked_tol: 1.0e-3  # 1/s
   # The bracket table (upper sides on these graphs, any spec; certificates where the
   # experiment above computed them): every (tau_bar, h_min) with h_min <= tau_bar.
   bracket_graphs: [paper, path:6, star:6]

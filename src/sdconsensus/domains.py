@@ -116,6 +116,11 @@ DOMAINS = {
                                    "agent and its size grows like their square", integer=True),
     "bound_starts": Domain(0, 100, "", "starts of the slowest-schedule search",
                            integer=True),
+    "clocked_degree": Domain(2, 6, "", "even degree of the clock dependence of the full "
+                             "protocol's certificate (its sums of squares grow with it)",
+                             integer=True),
+    "clocked_pieces": Domain(1, 8, "", "pieces of [h_min, tau_bar] in the full protocol's "
+                             "certificate (its programme grows with them)", integer=True),
     "async_budget": Domain(10, 100000, "", "schedules the slowest-schedule search evaluates "
                            "(one exact monodromy each, about 1 ms on six agents)", integer=True),
     "design_starts": Domain(1, 50, "", "starting points of the refinement", integer=True),

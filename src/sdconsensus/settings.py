@@ -418,6 +418,11 @@ class AsyncSettings(Settings):
     bracket_h_min : tuple of float
         Minimum broadcast intervals of the bracket table (s); each pair with
         ``h_min ≤ τ̄`` is a row.
+    clocked_degree, clocked_pieces : int
+        Degree and pieces above ``h_min`` of the clock dependence of the full protocol's
+        certificate (``docs/asynchronous.md`` §3b).
+    clocked_tol : float
+        Bisection tolerance of that certificate (1/s).
     certify : bool
         Whether to attempt the certificate at all.
     seed : int
@@ -445,11 +450,21 @@ class AsyncSettings(Settings):
                                       domain="tau_bar", flag="")
     bracket_h_min: tuple = setting("asynchronous", "bracket_h_min",
                                    default=(0.0, 0.05, 0.1, 0.2, 0.5), domain="h_min", flag="")
+    clocked_degree: int = setting("asynchronous", "clocked_degree", default=4,
+                                  domain="clocked_degree", flag="")
+    clocked_pieces: int = setting("asynchronous", "clocked_pieces", default=2,
+                                  domain="clocked_pieces", flag="")
+    clocked_tol: float = setting("asynchronous", "clocked_tol", default=1e-3, domain="tol",
+                                 flag="")
     certify: bool = setting(default=True, flag="")
     seed: int = setting("seed", default=DEFAULT_SEED, domain="seed")
 
     def check(self):
         from sdconsensus.asynchronous import ASYNC_LAWS
+
+        if self.clocked_degree % 2:
+            raise domains.DomainError(f"clocked_degree: {self.clocked_degree!r} must be even "
+                                      "(a sum of squares has even degree)")
 
         laws = (self.laws,) if isinstance(self.laws, str) else tuple(self.laws)
         object.__setattr__(self, "laws", laws)

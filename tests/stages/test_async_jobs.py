@@ -63,17 +63,34 @@ def test_experiment_files_and_table(tmp_path, saved, monkeypatch):
     # a certificate of the position protocol at tau_bar = 1, as the experiment writes it
     rec_cert = dict(rec, certified=0.2, certified_attempted=True)
     io.write_json(out["json"], rec_cert)
+    # the full protocol's certificate with h_min = 0.2 at the experiment's tau_bar (§3b),
+    # below the bracket's slowest schedule there
+    clocked = str(tmp_path / "c.json")
+    async_jobs.asynchronous_clocked(bracket=brackets["full"], clocked=clocked,
+                                    asynchronous=SETTINGS.replace(clocked_degree=4,
+                                                                  clocked_pieces=1,
+                                                                  clocked_tol=5e-3),
+                                    spec="ring:4", h_min=0.2, bgraph="ring-4", hmin="0.2")
+    crec = io.read_json(clocked)
+    up = [r["upper"] for r in io.read_json(brackets["full"])["rows"]
+          if r["tau_bar"] == 1.0 and r["h_min"] == 0.2][0]
+    assert crec["attempted"] and crec["upper"] == up and 0 < crec["certified"] < up
+    assert crec["checked"] > 0 and crec["solver_failures"] == 0
     async_jobs.asynchronous_table(tables=[out["csv"]], records=[out["json"]], npz=[out["npz"]],
                                   certificates=str(certs), brackets=list(brackets.values()),
-                                  tables_out=tables_out, decay_figure=decay_fig,
+                                  clocked=[clocked], tables_out=tables_out, decay_figure=decay_fig,
                                   states_figures=states, brackets_out=brackets_out,
                                   bracket_figure=bracket_fig, style={"dpi": 40})
     b = pd.read_csv(brackets_out[0])
     assert list(b.columns[:9]) == ["graph", "variant", "tau_bar", "h_min", "lower",
                                    "lower_method", "upper", "width", "worst_schedule"]
     assert len(b) == 2 * 4  # per variant, every (tau_bar, h_min) with h_min <= tau_bar
-    full = b[b["variant"] == "full"]
-    assert full["lower"].isna().all() and full["lower_method"].str.contains(r"5\(a\)").all()
+    full = b[b["variant"] == "full"].set_index(["tau_bar", "h_min"])
+    assert full.loc[(1.0, 0.2), "lower"] == pytest.approx(crec["certified"], rel=1e-5)
+    assert "3b" in full.loc[(1.0, 0.2), "lower_method"]
+    assert full.loc[[(0.5, 0.0), (1.0, 0.0)], "lower_method"].str.contains(r"5\(b\)").all()
+    assert full.loc[(0.5, 0.2), "lower_method"].startswith("not computed")
+    assert full.loc[[(0.5, 0.0), (0.5, 0.2), (1.0, 0.0)], "lower"].isna().all()
     pos = b[(b["variant"] == "position") & (b["tau_bar"] == 1.0)]
     assert (pos["lower"] == 0.2).all() and (pos["width"] > 0).all()
     assert pos["lower_method"].str.contains(r"\[h_min, tau_bar\]").all()

@@ -13,7 +13,10 @@ rule asynchronous:
         runtime=30,
         mem_mb=2000,
     params:
-        asynchronous=settings("asynchronous"),
+        # the full protocol's certificate with a minimum interval has its own jobs
+        asynchronous=settings(
+            "asynchronous", drop=("clocked_degree", "clocked_pieces", "clocked_tol")
+        ),
     script:
         "../../scripts/job.py"
 
@@ -51,6 +54,40 @@ rule asynchronous_bracket:
         "../../scripts/job.py"
 
 
+rule asynchronous_clocked:
+    input:
+        bracket="results/asynchronous/brackets/{bgraph}/full.json",
+    output:
+        clocked="results/asynchronous/clocked/{bgraph}/h{hmin}.json",
+    log:
+        "logs/asynchronous/clocked/{bgraph}/h{hmin}.log",
+    wildcard_constraints:
+        bgraph="|".join(sorted(CLOCKED_GRAPHS)) or "NONE",
+        hmin="|".join(re.escape(h) for h in sorted(CLOCKED_H_MIN)) or "NONE",
+    conda:
+        "../envs/sdconsensus.yaml"
+    resources:
+        runtime=15,
+        mem_mb=2000,
+    params:
+        asynchronous=settings(
+            "asynchronous",
+            only=(
+                "kp",
+                "kd",
+                "tau_bar",
+                "certify_max_agents",
+                "clocked_degree",
+                "clocked_pieces",
+                "clocked_tol",
+            ),
+        ),
+        spec=lambda wildcards: BRACKET_GRAPHS[wildcards.bgraph],
+        h_min=lambda wildcards: CLOCKED_H_MIN[wildcards.hmin],
+    script:
+        "../../scripts/job.py"
+
+
 rule asynchronous_table:
     input:
         tables=async_outputs("csv"),
@@ -58,6 +95,7 @@ rule asynchronous_table:
         npz=async_outputs("npz"),
         certificates="results/tables/certificates.csv",
         brackets=BRACKET_OUTPUTS,
+        clocked=CLOCKED_OUTPUTS,
     output:
         tables_out=reported_table(
             "results/tables/asynchronous", "asynchronous", "Asynchronous exchange"

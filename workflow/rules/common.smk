@@ -1,5 +1,6 @@
 # Helpers shared by the rules: the validated config, graph names, target lists.
 import os
+import re
 import shutil
 import sys
 
@@ -119,13 +120,16 @@ def curve_title_tau():
     )
 
 
-def settings(name, only=None, **overrides):
+def settings(name, only=None, drop=(), **overrides):
     """The settings object ``name`` (sdconsensus.settings.BY_NAME) of the validated config,
     as the plain mapping a rule's ``params:`` compare; the job gets the object back.
-    ``only`` keeps just the fields a job reads (the others arrive at their defaults), so
-    that editing a key the job does not use reruns nothing."""
+    ``only`` keeps just the fields a job reads, ``drop`` leaves out fields it does not
+    read (the others arrive at their defaults), so that editing a key the job does not
+    use reruns nothing."""
     params = SETTINGS[name].from_config(config, **overrides).as_params()
-    return params if only is None else {k: params[k] for k in only}
+    if only is not None:
+        params = {k: params[k] for k in only}
+    return {k: v for k, v in params.items() if k not in drop}
 
 
 def paper_example():
@@ -371,4 +375,19 @@ BRACKET_OUTPUTS = expand(
     "results/asynchronous/brackets/{bgraph}/{variant}.json",
     bgraph=BRACKET_GRAPHS,
     variant=ASYNC["variants"],
+)
+
+# the full protocol's certificate with a minimum broadcast interval (docs/asynchronous.md
+# 3b): on the experiment's graphs that the bracket table also lists, at the experiment's
+# tau_bar, one job per bracket_h_min > 0 (about 30 s each on six agents)
+CLOCKED_GRAPHS = (
+    [g for g in ASYNC_GRAPHS if g in BRACKET_GRAPHS and "full" in ASYNC["variants"]]
+    if ASYNC["tau_bar"] in ASYNC["bracket_tau_bars"]
+    else []
+)
+CLOCKED_H_MIN = {f"{h:g}": h for h in ASYNC["bracket_h_min"] if 0 < h <= ASYNC["tau_bar"]}
+CLOCKED_OUTPUTS = expand(
+    "results/asynchronous/clocked/{bgraph}/h{hmin}.json",
+    bgraph=CLOCKED_GRAPHS,
+    hmin=CLOCKED_H_MIN,
 )

@@ -432,6 +432,23 @@ properties:
           product, about 1.5 ms on six agents).
         type: integer
         x-domain: async_budget
+      clocked_degree:
+        description: >-
+          Even degree of the polynomial clock dependence of the full protocol's certificate
+          with a minimum broadcast interval (docs/asynchronous.md 3b); each step of 2 makes
+          its sums of squares one block larger.
+        type: integer
+        x-domain: clocked_degree
+      clocked_pieces:
+        description: >-
+          Pieces of [h_min, tau_bar] (geometric) in that certificate's clock dependence,
+          besides [0, h_min].
+        type: integer
+        x-domain: clocked_pieces
+      clocked_tol:
+        description: Bisection tolerance of that certificate (1/s); each solve takes about 6 s on six agents.
+        type: number
+        x-domain: tol
       search_h_floor:
         description: >-
           Shortest broadcast interval the slowest-schedule search uses when h_min is below

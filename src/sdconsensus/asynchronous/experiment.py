@@ -167,17 +167,23 @@ def summary_row(record, runs, certs) -> dict:
 
 #: why a bracket row has no lower side (the ``lower_method`` column)
 NO_LOWER = {
-    "full": "none: no certificate of the per-agent functional exists for the full protocol, "
-            "for any tau_bar and rate (docs/asynchronous.md 5(a))",
+    "full_h0": "none: with intervals in (0, tau_bar] the full protocol has no positive rate "
+               "(docs/asynchronous.md 5(b), 5(c))",
+    "full_uncomputed": "not computed: the clock-dependent certificate (docs/asynchronous.md "
+                       "3b) runs at the experiment's tau_bar on its graphs only (about 30 s "
+                       "per h_min)",
     "uncomputed": "not computed: the certificate is computed at the experiment's tau_bar "
                   "on its graphs only (about 28 s per graph and tau_bar)",
 }
+CLOCKED_METHOD = ("certificate: clock-dependent functional of the event state "
+                  "(docs/asynchronous.md 3b), valid for every schedule with intervals in "
+                  "[h_min, tau_bar]")
 LOWER_METHOD = ("certificate: forward-weighted per-agent functional (docs/asynchronous.md "
                 "3a), valid for every schedule with intervals in (0, tau_bar], hence in "
                 "[h_min, tau_bar]")
 
 
-def bracket_rows(brackets, records) -> list:
+def bracket_rows(brackets, records, clocked=()) -> list:
     """The rows of the asynchronous bracket table.
 
     Parameters
@@ -187,6 +193,10 @@ def bracket_rows(brackets, records) -> list:
         and the schedule that attains it).
     records : list of dict
         The experiment records (their certificates, at their τ̄).
+    clocked : list of dict
+        The full protocol's certificates with a minimum interval (graph spec, ``τ̄``,
+        ``h_min``, ``certified``, ``reason``;
+        :func:`~sdconsensus.asynchronous.clocked.certify_clocked`).
 
     Returns
     -------
@@ -200,15 +210,22 @@ def bracket_rows(brackets, records) -> list:
 
     certs = {(r["graph"], r["variant"], float(r["tau_bar"])): r.get("certified")
              for r in records if r.get("certified_attempted", True)}
+    full = {(c["graph"], float(c["tau_bar"]), float(c["h_min"])): c for c in clocked}
     out = []
     for b in brackets:
         for r in b["rows"]:
             k = (b["graph"], b["variant"], float(r["tau_bar"]))
             lower = certs.get(k)
-            if lower is not None:
+            c = full.get((b["graph"], float(r["tau_bar"]), float(r["h_min"])))
+            if b["variant"] == "full" and c is not None:
+                lower = c["certified"]
+                method = CLOCKED_METHOD if lower is not None else f"none: {c['reason']}"
+            elif lower is not None:
                 method = LOWER_METHOD
+            elif b["variant"] == "full" and float(r["h_min"]) == 0:
+                method = NO_LOWER["full_h0"]
             elif b["variant"] == "full":
-                method = NO_LOWER["full"]
+                method = NO_LOWER["full_uncomputed"]
             elif k in certs:
                 method = "none: the certificate search found no feasible rate"
             else:

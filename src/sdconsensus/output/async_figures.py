@@ -36,10 +36,11 @@ def async_bracket_figure(table, paths, style=None):
 
     Left: the full protocol's upper side (slowest admissible periodic schedule found)
     against ``h_min``, one line per graph, at the largest τ̄ with the most ``h_min`` values
-    and positive upper sides; no lower side exists (no certificate of the
-    functional, ``docs/asynchronous.md`` §5(a)).  Right: both protocols' upper sides
-    against τ̄ at the smallest ``h_min``, with the certificates (the lower sides) as
-    filled markers where they were computed.
+    and positive upper sides, and its certificates with a minimum interval (the lower
+    sides, ``docs/asynchronous.md`` §3b) as filled markers joined by a dotted line where
+    they were computed (at ``h_min = 0`` no positive rate exists, §5).  Right: both
+    protocols' upper sides against τ̄ at the smallest ``h_min``, with the certificates
+    (the lower sides) as filled markers where they were computed.
 
     Parameters
     ----------
@@ -67,9 +68,12 @@ def async_bracket_figure(table, paths, style=None):
         for g in graphs:
             d = full[(full["graph"] == g) & (full["tau_bar"] == tau)].sort_values("h_min")
             if len(d):
-                left.plot(d["h_min"], d["upper"], ls="-", **gs[g])
-        left.set_title(f"Full protocol, $\\bar\\tau$ = {tau:g} s (no certificate exists)",
-                       fontsize="medium")
+                left.plot(d["h_min"], d["upper"], ls="-", mfc="none", **gs[g])
+                lo = d[d["lower"].notna()]
+                if len(lo):
+                    left.plot(lo["h_min"], lo["lower"], ls=":", color=gs[g]["color"],
+                              marker=gs[g]["marker"], label="_nolegend_")
+        left.set_title(f"Full protocol, $\\bar\\tau$ = {tau:g} s", fontsize="medium")
     else:
         left.text(0.5, 0.5, "no full-protocol rows", transform=left.transAxes, ha="center")
     left.set_xlabel("minimum broadcast interval $h_{min}$ (s)")

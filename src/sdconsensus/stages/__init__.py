@@ -41,6 +41,7 @@ STAGE_OF_RULE = {
     "decay": "evidence_jobs", "decay_table": "evidence_jobs",
     "consensus_value": "evidence_jobs", "claims": "evidence_jobs",
     "asynchronous": "async_jobs", "asynchronous_bracket": "async_jobs",
+    "asynchronous_clocked": "async_jobs",
     "asynchronous_table": "async_jobs",
     "design": "design_jobs", "design_table": "design_jobs",
     "provenance": "provenance_jobs",

@@ -89,7 +89,50 @@ def asynchronous_bracket(*, bracket, asynchronous, spec, bgraph, variant):
              time.perf_counter() - start)
 
 
-def asynchronous_table(*, tables, records, npz, certificates, brackets, tables_out,
+def asynchronous_clocked(*, bracket, clocked, asynchronous, spec, h_min, bgraph, hmin):
+    """The full protocol's certificate for intervals in ``[h_min, τ̄]`` (§3b), searched
+    below the slowest schedule of the bracket at that pair (which no certificate exceeds)."""
+    from sdconsensus import graphs
+    from sdconsensus.asynchronous.clocked import certify_clocked
+
+    s = asynchronous
+    start = time.perf_counter()
+    adj = graphs.from_spec(spec).adjacency
+    rows = [r for r in io.read_json(bracket)["rows"]
+            if r["tau_bar"] == s.tau_bar and r["h_min"] == h_min]
+    cap = float(rows[0]["upper"]) if rows else None
+    out = dict(graph=spec, variant="full", kp=s.kp, kd=s.kd, tau_bar=s.tau_bar, h_min=h_min,
+               degree=s.clocked_degree, pieces=s.clocked_pieces, tol=s.clocked_tol,
+               upper=cap, certified=None, attempted=False, reason=None)
+    if adj.shape[0] > s.certify_max_agents:
+        out["reason"] = f"{adj.shape[0]} agents > certify_max_agents = {s.certify_max_agents}"
+    elif cap is None or not cap > 0:
+        out["reason"] = "no positive rate: the slowest schedule found does not decay"
+    else:
+        log.info("%s tau_bar=%g h_min=%g: searching below the slowest schedule's %.6f 1/s",
+                 spec, s.tau_bar, h_min, cap)
+
+        def progress(alpha, test):
+            log.info("  alpha=%.6f: %s (margin %s, %.1f s)", alpha,
+                     "certified" if test.certificate is not None else "not certified",
+                     test.margin, time.perf_counter() - start)
+
+        res = certify_clocked(adj, s.kp, s.kd, "full", s.tau_bar, h_min, tol=s.clocked_tol,
+                              alpha_max=cap, guess=0.9 * cap, degree=s.clocked_degree,
+                              pieces=s.clocked_pieces, progress=progress)
+        out.update(attempted=True, certified=res.alpha, solves=res.n_solves,
+                   solver_failures=res.solver_failures)
+        if res.certificate is not None:
+            out.update(checked=res.certificate.checked_margin, margin=res.certificate.margin)
+        else:
+            out["reason"] = "the certificate search found no feasible rate"
+    out["seconds"] = round(time.perf_counter() - start, 1)
+    io.write_json(clocked, out)
+    log.info("clocked certificate %s h_min=%g: %s (upper %s) in %.1f s", bgraph, h_min,
+             out["certified"], cap, time.perf_counter() - start)
+
+
+def asynchronous_table(*, tables, records, npz, certificates, brackets, clocked, tables_out,
                        decay_figure, states_figures, brackets_out, bracket_figure, style):
     import numpy as np
     import pandas as pd
@@ -112,7 +155,8 @@ def asynchronous_table(*, tables, records, npz, certificates, brackets, tables_o
                               f"{rec['graph']}", paths, style)
     for r in rows:
         log.info("%s", r)
-    bracket = pd.DataFrame(bracket_rows([io.read_json(p) for p in brackets], recs))
+    bracket = pd.DataFrame(bracket_rows([io.read_json(p) for p in brackets], recs,
+                                        [io.read_json(p) for p in clocked]))
     tables_lib.write_tables(bracket, brackets_out)
     async_figures.async_bracket_figure(bracket, bracket_figure, style)
     for r in bracket.to_dict("records"):

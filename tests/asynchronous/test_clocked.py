@@ -1,0 +1,202 @@
+"""The full protocol's certificate with a minimum broadcast interval
+(sdconsensus.asynchronous.clocked, docs/asynchronous.md §3b): its event model against the
+simulator's exact maps, its eigenvalue bound, its re-check, and its certificates against
+exact periodic maps of admissible schedules (no certificate algebra involved)."""
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from sdconsensus import graphs
+from sdconsensus.asynchronous import clocked
+from sdconsensus.asynchronous.functional import async_model
+from sdconsensus.asynchronous.schedules import _monodromy, periodic_schedule_rate
+from sdconsensus.asynchronous.search import async_upper_bound
+
+KP, KD = 1.0, 2.0
+PATH3 = graphs.from_spec("path:3").adjacency
+A = np.array([[0.0, 1.0], [-KP, -KD]])
+
+
+def _to_event(model):
+    """``(y, q̂) → (e, r)`` and a right inverse: ``e = C y``, ``r = q̂ − (I ⊗ bᵀ) y``."""
+    n = model.n
+    Bst = np.kron(np.eye(n), model.b[None, :])
+    T = np.block([[model.C, np.zeros((2 * n - 1, n))], [-Bst, np.eye(n)]])
+    R = np.block([[model.C.T, np.zeros((2 * n, n))], [Bst @ model.C.T, np.eye(n)]])
+    return T, R
+
+
+def _schedule(rng, n, tau_bar, h_min, period):
+    """Per agent, instants in [0, period) from 0, every cyclic gap in [h_min, τ̄]."""
+    out = []
+    lo, hi = int(np.ceil(period / tau_bar - 1e-12)), int(np.floor(period / h_min + 1e-12))
+    for _ in range(n):
+        k = int(rng.integers(lo, min(hi, lo + 4) + 1))
+        g = np.full(k, period / k)
+        for _ in range(200):
+            d = h_min + (period - k * h_min) * rng.dirichlet(np.ones(k))
+            if d.max() <= tau_bar:
+                g = d
+                break
+        assert h_min - 1e-12 <= g.min() and g.max() <= tau_bar + 1e-12
+        out.append(np.concatenate([[0.0], np.cumsum(g)[:-1]]))
+    return out
+
+
+def test_event_model_is_the_simulators_flow_and_broadcast():
+    """One gap of the simulator's exact map (one agent broadcasts at its end) equals
+    ``J_j e^{F t}`` in the event coordinates."""
+    for variant in ("full", "position"):
+        m = async_model(PATH3, KP, KD, variant)
+        em = clocked.event_model(PATH3, KP, KD, variant)
+        T, R = _to_event(m)
+        # every agent at 0; agent 1 also at 0.3 (period 0.3 + 0.3 for the others)
+        Pi = _monodromy(A, m.W, m.b, [np.array([0.0]), np.array([0.0, 0.3]),
+                                      np.array([0.0])], 0.55)
+        want = expm(em.F * 0.25) @ em.jump(1) @ expm(em.F * 0.3)
+        np.testing.assert_allclose(T @ Pi @ R, want @ T @ _all_broadcast(m) @ R, atol=1e-12)
+
+
+def _all_broadcast(m):
+    n = m.n
+    J = np.eye(3 * n)
+    for j in range(n):
+        J[2 * n + j] = 0.0
+        J[2 * n + j, 2 * j:2 * j + 2] = m.b
+    return J
+
+
+def test_supports_keep_each_clock_to_its_own_gap():
+    em = clocked.event_model(graphs.from_spec("paper").adjacency, KP, KD, "full")
+    for j in range(em.n):
+        E, U = em.E[j], em.U[j]
+        np.testing.assert_allclose(E @ E.T, np.eye(E.shape[0]), atol=1e-13)
+        np.testing.assert_allclose(U @ U.T, np.eye(U.shape[0]), atol=1e-13)
+        assert E.shape == (4, em.d) and U.shape[0] <= 8
+        # another agent's broadcast (r_k ← 0) does not touch agent j's term
+        for k in range(em.n):
+            if k != j:
+                np.testing.assert_array_equal(E[:, em.de + k], 0.0)
+        # U spans E^T and F^T E^T: projecting them onto U changes nothing
+        for X in (E.T, em.F.T @ E.T):
+            np.testing.assert_allclose(U.T @ (U @ X), X, atol=1e-12)
+
+
+def test_knots():
+    k = clocked.clock_knots(0.2, 1.0, 2)
+    np.testing.assert_allclose(k, [0.0, 0.2, np.sqrt(0.2), 1.0])
+    np.testing.assert_array_equal(clocked.clock_knots(1.0, 1.0, 3), [0.0, 1.0])
+    for bad in (0.0, -0.1, 1.5):
+        with pytest.raises(ValueError, match="h_min"):
+            clocked.clock_knots(bad, 1.0, 2)
+
+
+def test_poly_min_eig_is_a_lower_bound_and_close():
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        C = rng.standard_normal((5, 3, 3))
+        C = C + np.swapaxes(C, 1, 2)
+        L = rng.uniform(0.1, 1.0)
+        s = np.linspace(0, L, 20001)
+        true = np.linalg.eigvalsh(np.tensordot(s[:, None] ** np.arange(5), C, axes=1))[:, 0].min()
+        C[0] += (0.01 - true) * np.eye(3)  # smallest eigenvalue about 0.01
+        bound = clocked.poly_min_eig(C, L)
+        assert 0 < bound <= 0.01 + 1e-9 and bound > 0.01 - 1e-3
+        C[0] -= 0.02 * np.eye(3)  # now about −0.01: never reported positive
+        assert clocked.poly_min_eig(C, L) < 0
+
+
+@pytest.fixture(scope="module")
+def path_certificate():
+    """path:3, full protocol, intervals in [0.2, 1]: the search below the slowest schedule
+    found (0.0814, every agent every 0.2 s with shifted phases)."""
+    bound = async_upper_bound(PATH3, KP, KD, "full", 1.0, np.random.default_rng(0),
+                              h_min=0.2, key="disagreement_rate")
+    lkf = clocked.ClockedLKF(PATH3, KP, KD, "full", 1.0, 0.2)
+    return lkf, bound, lkf.max_alpha(tol=2e-3, alpha_max=bound["rate"], guess=0.9 * bound["rate"])
+
+
+def test_path_certificate_reaches_the_slowest_schedule(path_certificate):
+    lkf, bound, res = path_certificate
+    cert = res.certificate
+    # 0.0788 of 0.0814 (docs/asynchronous.md §3b); the input-delay functionals prove nothing
+    assert 0.9 * bound["rate"] <= res.alpha < bound["rate"] == pytest.approx(0.0814, abs=1e-3)
+    assert res.solver_failures == 0 and cert.checked_margin > 0 and cert.margin > 0
+    assert 1.0 <= cert.constant(lkf.model) < 100.0
+    # above the slowest schedule's rate nothing may be certified
+    assert lkf.test(1.05 * bound["rate"]).certificate is None
+
+
+def test_exact_periodic_maps_respect_the_path_certificate(path_certificate):
+    """At an instant where every agent broadcasts, V = z̃ᵀP_0z̃; over a period T that starts
+    and ends there the theorem gives ``ΦᵀP_0Φ ⪯ e^{−2αT}P_0`` with Φ the exact map (the
+    simulator's monodromy).  Random schedules with gaps in [h_min, τ̄]."""
+    lkf, _, res = path_certificate
+    cert, m = res.certificate, async_model(PATH3, KP, KD, "full")
+    T, R = _to_event(m)
+    rng = np.random.default_rng(7)
+    worst = -np.inf
+    for period in (1.0, 1.3, 2.0, 2.9):
+        for _ in range(8):
+            inst = _schedule(rng, 3, 1.0, 0.2, period)
+            Phi = T @ _all_broadcast(m) @ _monodromy(A, m.W, m.b, inst, period) @ R
+            D = Phi.T @ cert.P0 @ Phi - np.exp(-2 * cert.alpha * period) * cert.P0
+            worst = max(worst, np.linalg.eigvalsh(0.5 * (D + D.T)).max())
+    assert worst <= 1e-12 * np.linalg.norm(cert.P0, 2)
+
+
+def test_the_slowest_schedule_respects_the_certificate_at_its_own_phase(path_certificate):
+    """The slowest schedule (shifted phases, so the agents never broadcast together): at
+    the instant after its first event the clocks are τ; the certificate's matrix P(τ) must
+    satisfy ``ΦᵀP(τ)Φ ⪯ e^{−2αT}P(τ)`` for the exact map Φ of one period from there."""
+    lkf, bound, res = path_certificate
+    cert, em = res.certificate, lkf.model
+    period, inst = bound["period"], [np.atleast_1d(i) % bound["period"] for i in bound["instants"]]
+    events = sorted((float(t), j) for j in range(3) for t in inst[j])
+    t0 = events[0][0]
+    tau = np.array([t0 - max(t for t in inst[j] if t <= t0) if min(inst[j]) <= t0
+                    else t0 - (max(inst[j]) - period) for j in range(3)])
+    seq = [(t, j) for t, j in events if t > t0] + [(t + period, j) for t, j in events if t <= t0]
+    Phi, t = np.eye(em.d), t0
+    for te, j in seq:
+        Phi = em.jump(j) @ expm(em.F * (te - t)) @ Phi
+        t = te
+    P = cert.matrix(em, tau)
+    L = np.linalg.cholesky(P)
+    Li = np.linalg.inv(L)
+    top = np.linalg.eigvalsh(Li @ Phi.T @ P @ Phi @ Li.T).max()
+    assert top <= np.exp(-2 * cert.alpha * period) * (1 + 1e-10)
+    # and the schedule's rate is what the search said: the certificate is below it
+    assert periodic_schedule_rate(PATH3, KP, KD, "full", bound["instants"], period)[
+        "disagreement_rate"] == pytest.approx(bound["rate"], rel=1e-9)
+
+
+def test_recheck_refuses_what_does_not_hold(path_certificate):
+    _, _, res = path_certificate
+    import dataclasses
+
+    cert, em = res.certificate, clocked.event_model(PATH3, KP, KD, "full")
+    assert clocked.check_clocked_certificate(em, cert) > 0
+    # a faster rate with the same matrices
+    assert clocked.check_clocked_certificate(
+        em, dataclasses.replace(cert, alpha=1.5 * cert.alpha)) < 0
+    # a coupling of a gap outside its agent's support: broadcasts would raise V
+    P0 = cert.P0.copy()
+    P0[em.de, em.de + 1] = P0[em.de + 1, em.de] = 1e-3
+    assert clocked.check_clocked_certificate(em, dataclasses.replace(cert, P0=P0)) == -np.inf
+    # a smaller minimum interval than the one solved for: the jumps must then hold on
+    # the first piece [0, 0.2] too, where they do not
+    assert clocked.check_clocked_certificate(em, dataclasses.replace(cert, h_min=0.05)) < 0
+
+
+def test_settings_and_errors():
+    with pytest.raises(ValueError, match="degree"):
+        clocked.ClockedLKF(PATH3, KP, KD, "full", 1.0, 0.2, degree=3)
+    from sdconsensus.domains import DomainError
+    from sdconsensus.settings import AsyncSettings
+
+    with pytest.raises(DomainError, match="clocked_degree"):
+        AsyncSettings(clocked_degree=5)
+    with pytest.raises(DomainError, match="clocked_pieces"):
+        AsyncSettings(clocked_pieces=0)
