@@ -185,6 +185,11 @@ def test_recheck_refuses_what_does_not_hold(path_certificate):
     P0 = cert.P0.copy()
     P0[em.de, em.de + 1] = P0[em.de + 1, em.de] = 1e-3
     assert clocked.check_clocked_certificate(em, dataclasses.replace(cert, P0=P0)) == -np.inf
+    # knots that do not end at tau_bar, or pieces that do not match them
+    assert clocked.check_clocked_certificate(
+        em, dataclasses.replace(cert, knots=cert.knots * 0.9)) == -np.inf
+    assert clocked.check_clocked_certificate(
+        em, dataclasses.replace(cert, C=[c[:-1] for c in cert.C])) == -np.inf
     # a smaller minimum interval than the one solved for: the jumps must then hold on
     # the first piece [0, 0.2] too, where they do not
     assert clocked.check_clocked_certificate(em, dataclasses.replace(cert, h_min=0.05)) < 0
@@ -200,3 +205,20 @@ def test_settings_and_errors():
         AsyncSettings(clocked_degree=5)
     with pytest.raises(DomainError, match="clocked_pieces"):
         AsyncSettings(clocked_pieces=0)
+
+
+def test_periodic_broadcasting_with_unrelated_phases():
+    """``h_min = τ̄``: every agent broadcasts every τ̄ at its own phase.  The broadcast
+    condition then holds at τ̄ only; the certificate stays below the slowest phase pattern
+    found, and the same matrices are refused for a shorter minimum interval."""
+    import dataclasses
+
+    bound = async_upper_bound(PATH3, KP, KD, "full", 1.0, np.random.default_rng(0),
+                              h_min=1.0, key="disagreement_rate")
+    lkf = clocked.ClockedLKF(PATH3, KP, KD, "full", 1.0, 1.0, pieces=1)
+    np.testing.assert_array_equal(lkf.knots, [0.0, 1.0])
+    res = lkf.max_alpha(tol=5e-3, alpha_max=bound["rate"], guess=0.9 * bound["rate"])
+    assert 0.8 * bound["rate"] <= res.alpha < bound["rate"]
+    cert = res.certificate
+    assert clocked.check_clocked_certificate(
+        lkf.model, dataclasses.replace(cert, h_min=0.5)) < 0

@@ -65,6 +65,26 @@ def test_async_text_follows_the_data(row, words, absent):
     assert words in text and absent not in text
 
 
+def test_async_text_states_the_minimum_interval_certificates():
+    full = _async_row(variant="full", certified=None, below_certificate=None)
+    brackets = pd.DataFrame([
+        dict(graph="paper", variant="full", tau_bar=1.0, h_min=h, lower=lo, upper=up)
+        for h, lo, up in ((0.0, None, 0.0049), (0.05, 0.0230, 0.0237), (0.5, 0.1516, 0.1611))]
+        + [dict(graph="paper", variant="full", tau_bar=2.0, h_min=0.5, lower=0.01, upper=0.02)])
+    text = extensions.extensions_text({"asynchronous": pd.DataFrame([full]),
+                                       "asynchronous_brackets": brackets},
+                                      settings={"async_tol": 1e-3})
+    assert "0.023 against a slowest schedule of 0.024 for $h_{\\min}=0.05$" in text
+    assert "0.152 against a slowest schedule of 0.161 for $h_{\\min}=0.5$" in text
+    assert "0.010" not in text  # another tau_bar
+    # without certified rows the sentence is left out
+    none = brackets.assign(lower=None)
+    text = extensions.extensions_text({"asynchronous": pd.DataFrame([full]),
+                                       "asynchronous_brackets": none},
+                                      settings={"async_tol": 1e-3})
+    assert "minimum interval" not in text
+
+
 def test_self_sampled_text_branches():
     base = dict(graph="paper", kp=1, kd=2, tau_bar=1, h_min=0.0, own_state="sampled",
                 sends="positions", printed=float("nan"), derived=float("nan"),

@@ -70,7 +70,8 @@ def test_experiment_files_and_table(tmp_path, saved, monkeypatch):
                                     asynchronous=SETTINGS.replace(clocked_degree=4,
                                                                   clocked_pieces=1,
                                                                   clocked_tol=5e-3),
-                                    spec="ring:4", h_min=0.2, bgraph="ring-4", hmin="0.2")
+                                    spec="ring:4", min_interval=0.2, bgraph="ring-4",
+                                    hmin="0.2")
     crec = io.read_json(clocked)
     up = [r["upper"] for r in io.read_json(brackets["full"])["rows"]
           if r["tau_bar"] == 1.0 and r["h_min"] == 0.2][0]

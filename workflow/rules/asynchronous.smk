@@ -83,7 +83,7 @@ rule asynchronous_clocked:
             ),
         ),
         spec=lambda wildcards: BRACKET_GRAPHS[wildcards.bgraph],
-        h_min=lambda wildcards: CLOCKED_H_MIN[wildcards.hmin],
+        min_interval=lambda wildcards: CLOCKED_H_MIN[wildcards.hmin],
     script:
         "../../scripts/job.py"
 

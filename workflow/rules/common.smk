@@ -165,6 +165,9 @@ def report_extra_tables():
     if SELF_SAMPLED and "paper" in GRAPHS:
         out.append("results/tables/protocols.csv")
     out += [t for t in async_targets() + design_targets() if t.endswith(".csv")]
+    if async_targets():
+        # the bracket table: the full protocol's certificates with a minimum interval
+        out.append("results/tables/asynchronous_brackets.csv")
     return out
 
 

@@ -226,39 +226,60 @@ def check_clocked_certificate(model: EventModel, cert: ClockedCertificate) -> fl
 
     Recomputes, from ``(P_0, C, G, H)`` alone: ``P_0 − Σ E_jᵀG_jE_j ≻ 0``;
     ``G_j + p_j(τ) ⪰ 0`` on ``[0, τ̄]``; ``−He_α(P_0) − Σ U_jᵀH_jU_j ≻ 0``;
-    ``H_j − U_jΦ_j(τ)U_jᵀ ⪰ 0`` on ``[0, τ̄]`` (less what of ``Φ_j`` lies outside ``U_j``);
-    and at every broadcast ``P(τ) − J_jᵀP(τ|τ_j=0)J_j = D_j + E_jᵀp_j(τ_j)E_j ⪰ 0`` for
-    ``τ_j ∈ [h_min, τ̄]``, with ``D_j = P_0 − J_jP_0J_j`` (whose part outside ``E_j``
-    must vanish).  Each polynomial condition is bounded by :func:`poly_min_eig`.
+    ``H_j − U_jΦ_j(τ)U_jᵀ ⪰ 0`` on ``[0, τ̄]`` (what floating point puts of ``Φ_j``
+    outside ``U_j`` is taken off the margin of the one before); and at every broadcast
+    ``P(τ) − J_jᵀP(τ|τ_j=0)J_j = D_j + E_jᵀp_j(τ_j)E_j ⪰ 0`` for ``τ_j ∈ [h_min, τ̄]``
+    (at ``τ̄`` alone when ``h_min = τ̄``), with ``D_j = P_0 − J_jP_0J_j``, whose part outside
+    ``E_j`` must be round-off.  The knots, ``h_min`` and the shapes are checked first.
+    Each polynomial condition is bounded by :func:`poly_min_eig`.
     Floating point, like the other re-checks: careful evaluation, not interval arithmetic.
     """
-    a, P0 = cert.alpha, cert.P0
+    a, P0, knots = cert.alpha, cert.P0, np.asarray(cert.knots, float)
+    d, n = model.d, model.n
+    shapes_ok = (P0.shape == (d, d) and knots.ndim == 1 and knots.size >= 2
+                 and knots[0] == 0.0 and knots[-1] == cert.tau_bar
+                 and np.all(np.diff(knots) > 0) and 0 < cert.h_min <= cert.tau_bar
+                 and len(cert.C) == len(cert.G) == len(cert.H) == n
+                 and all(Cj.shape[0] == knots.size - 1 and Cj.shape[2:] == 2 * (E.shape[0],)
+                         for Cj, E in zip(cert.C, model.E, strict=True)))
+    if not shapes_ok:
+        return -np.inf
     if not np.allclose(P0, P0.T, rtol=0, atol=1e-12 * max(1.0, np.abs(P0).max())):
         return -np.inf
-    L = np.diff(cert.knots)
+    L = np.diff(knots)
     worst = [np.linalg.eigvalsh(P0 - sum(E.T @ G @ E
-                                         for E, G in zip(model.E, cert.G, strict=True)))[0],
-             np.linalg.eigvalsh(-_he(P0, model.F, a)
-                                - sum(U.T @ H @ U
-                                      for U, H in zip(model.U, cert.H, strict=True)))[0]]
-    for j in range(model.n):
+                                         for E, G in zip(model.E, cert.G, strict=True)))[0]]
+    # what floating point puts of Φ_j outside U_j is added to the flow's one LMI
+    leak_total = 0.0
+    for j in range(n):
         E, U, Cj, starts = model.E[j], model.U[j], cert.C[j], cert.starts(j)
         D = P0 - model.jump(j) @ P0 @ model.jump(j)
         Dj = E @ D @ E.T
-        outside = np.linalg.norm(D - E.T @ Dj @ E, 2)
-        if outside > 1e-12 * max(1.0, np.abs(P0).max()):
+        # the broadcast's matrix must lie inside E_j exactly (a part outside, however
+        # small, is indefinite there): the certificate's projection leaves round-off only
+        if np.linalg.norm(D - E.T @ Dj @ E, 2) > 1e-12 * max(1.0, np.abs(P0).max()):
             return -np.inf
+        leak = 0.0
         for i in range(Cj.shape[0]):
             Cs, A = Cj[i], starts[i]
             worst.append(poly_min_eig(np.concatenate([[cert.G[j] + A], Cs]), L[i]))
             Phi = _flow_coefs(model, j, A, Cs, a)
-            leak = sum(np.linalg.norm(P - U.T @ (U @ P @ U.T) @ U, 2) * L[i] ** q
-                       for q, P in enumerate(Phi))
+            leak = max(leak, sum(np.linalg.norm(P - U.T @ (U @ P @ U.T) @ U, 2) * L[i] ** q
+                                 for q, P in enumerate(Phi)))
             flow = -np.einsum("ua,qab,vb->quv", U, Phi, U)
             flow[0] += cert.H[j]
-            worst.append(poly_min_eig(flow, L[i]) - leak)
-            if cert.knots[i + 1] > cert.h_min * (1 + 1e-12):
-                worst.append(poly_min_eig(np.concatenate([[Dj + A], Cs]), L[i]) - outside)
+            worst.append(poly_min_eig(flow, L[i]))
+            if knots[i + 1] > cert.h_min:  # every piece that meets [h_min, τ̄]
+                worst.append(poly_min_eig(np.concatenate([[Dj + A], Cs]), L[i]))
+        leak_total += leak
+        if cert.h_min >= knots[-1]:
+            end = starts[-1] + np.tensordot(L[-1] ** np.arange(1, Cj.shape[1] + 1), Cj[-1],
+                                            axes=1)
+            worst.append(np.linalg.eigvalsh(Dj + end)[0])
+    worst.append(np.linalg.eigvalsh(-_he(P0, model.F, a)
+                                    - sum(U.T @ H @ U
+                                          for U, H in zip(model.U, cert.H, strict=True)))[0]
+                 - leak_total)
     return float(min(worst))
 
 
@@ -365,9 +386,12 @@ class ClockedLKF:
                     flow[q - 1] = flow[q - 1] - q * (T @ Cs[q - 1] @ T.T)
                     flow[q] = flow[q] - phi(Cs[q - 1])
                 _sos(cp, flow, Li, u, cons)
-                if knots[i + 1] > self.h_min * (1 + 1e-12):
+                if knots[i] >= self.h_min:  # h_min is a knot: the pieces above it
                     _sos(cp, [Dj + A - t * Ik] + Cs, Li, k, cons)
                 A = A + sum(Li ** (q + 1) * Cs[q] for q in range(self.degree))
+            if self.h_min >= knots[-1]:
+                # h_min = τ̄: every interval is τ̄, the broadcast condition holds at τ̄ only
+                cons.append(Dj + A - t * Ik >> 0)
             self.C.append(Cj)
             self.G.append(Gj)
             self.H.append(Hj)

@@ -98,7 +98,7 @@ def _beyond_text(tables_by_name, figures, settings):
     asy = tables_by_name.get("asynchronous")
     if asy is not None and len(asy):
         parts.append(_async_text(asy, figures, digits_for((settings or {}).get(
-            "async_tol", AsyncSettings.tol))))
+            "async_tol", AsyncSettings.tol)), tables_by_name.get("asynchronous_brackets")))
     des = tables_by_name.get("design")
     if des is not None and len(des):
         parts.append(_design_text(des, figures, digits_for((settings or {}).get(
@@ -204,7 +204,24 @@ def _trajectory_floats(figures) -> str:
     return out
 
 
-def _async_text(asy, figures, d):
+def _minimum_interval_text(brackets, graph, tau_bar, d):
+    """The full protocol's certificates with a minimum interval (§3b) on ``graph`` at
+    ``τ̄``, from the bracket table's rows that have a lower side ("" if none has)."""
+    if brackets is None or not len(brackets):
+        return ""
+    b = brackets[(brackets["graph"] == graph) & (brackets["variant"] == "full")
+                 & (brackets["tau_bar"] == tau_bar) & brackets["lower"].notna()]
+    if not len(b):
+        return ""
+    pairs = [fragment("asynchronous", "full_minimum_interval_pair",
+                      certified=tex_fixed(r["lower"], d), slowest=tex_fixed(r["upper"], d),
+                      h=f"{r['h_min']:g}")
+             for r in b.sort_values("h_min").to_dict("records")]
+    return fragment("asynchronous", "full_minimum_interval", protocol=variant_name("full"),
+                    graph=tex_escape(graph), tau=f"{tau_bar:g}", pairs="; ".join(pairs))
+
+
+def _async_text(asy, figures, d, brackets=None):
     rows = []
     for r in asy.to_dict("records"):
         rows.append(dict(graph=tex_escape(r["graph"]), protocol=variant_name(r["variant"]),
@@ -241,6 +258,9 @@ def _async_text(asy, figures, d):
                 else ""
             text.append(fragment("asynchronous", "full_uncertifiable", **row,
                                  on_paper=on_paper))
+            extra = _minimum_interval_text(brackets, r["graph"], float(r["tau_bar"]), d)
+            if extra:
+                text.append(extra)
         else:
             text.append(fragment("asynchronous", "uncertified", **row))
     out = "\n".join(text) + "\n\n"

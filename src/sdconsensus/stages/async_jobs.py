@@ -89,13 +89,14 @@ def asynchronous_bracket(*, bracket, asynchronous, spec, bgraph, variant):
              time.perf_counter() - start)
 
 
-def asynchronous_clocked(*, bracket, clocked, asynchronous, spec, h_min, bgraph, hmin):
-    """The full protocol's certificate for intervals in ``[h_min, τ̄]`` (§3b), searched
-    below the slowest schedule of the bracket at that pair (which no certificate exceeds)."""
+def asynchronous_clocked(*, bracket, clocked, asynchronous, spec, min_interval, bgraph, hmin):
+    """The full protocol's certificate for intervals in ``[h_min, τ̄]`` (§3b), ``h_min`` =
+    ``min_interval`` (the wildcard's value), searched below the slowest schedule of the
+    bracket at that pair (which no certificate exceeds)."""
     from sdconsensus import graphs
     from sdconsensus.asynchronous.clocked import certify_clocked
 
-    s = asynchronous
+    s, h_min = asynchronous, float(min_interval)
     start = time.perf_counter()
     adj = graphs.from_spec(spec).adjacency
     rows = [r for r in io.read_json(bracket)["rows"]
