@@ -287,7 +287,8 @@ def check_clocked_certificate(model: EventModel, cert: ClockedCertificate) -> fl
 def _sos(cp, coefs, length, m, cons):
     """``Σ_q s^q coefs[q] ⪰ 0`` on ``[0, L]`` (even degree ``2r``) as
     ``v_rᵀ Z v_r + s (L − s) v_{r−1}ᵀ Y v_{r−1}``, ``v_r = (I, sI, …, s^r I)``, ``Z, Y ⪰ 0``
-    (for a univariate matrix polynomial this loses nothing)."""
+    (for a univariate matrix polynomial this form is known to lose nothing; soundness does
+    not rest on it, as :func:`check_clocked_certificate` tests the polynomials)."""
     r = (len(coefs) - 1) // 2
     Z = cp.Variable(((r + 1) * m, (r + 1) * m), symmetric=True)
     Y = cp.Variable((r * m, r * m), symmetric=True)
