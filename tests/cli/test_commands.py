@@ -99,6 +99,22 @@ def test_async_command_certifies_the_position_protocol(capsys, shared_async_cert
     assert min(r["min"] for r in rec["runs"].values()) >= rec["certified"]
 
 
+def test_async_command_with_a_minimum_interval(capsys):
+    """--h-min: the full protocol's clock-dependent certificate (docs/asynchronous.md 3b),
+    below the slowest schedule with intervals in [h_min, tau_bar], and Monte Carlo laws
+    that keep to h_min (the fast agents broadcast every h_min)."""
+    assert main(["async", "--graph", "ring:4", "--variant", "full", "--h-min", "0.2",
+                 "--runs", "1", "--laws", "uniform,fast", "--horizon", "20", "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["h_min"] == 0.2
+    # 0.0781 against 0.0814 (a phase-shifted schedule, every agent every 0.2 s)
+    assert 0.9 * rec["slowest_schedule"] <= rec["certified"] < rec["slowest_schedule"]
+    assert rec["slowest_schedule"] == pytest.approx(0.0814, abs=2e-3)
+    assert rec["below_certificate"] == 0
+    assert main(["async", "--graph", "ring:4", "--variant", "full", "--h-min", "2"]) == 2
+    assert "--h-min 2 is above --tau-bar 1" in capsys.readouterr().err
+
+
 def test_cli_accepts_the_new_variants(capsys):
     assert cli.main(["certify", "--graph", "ring:4", "--variant",
                      "self_sampled,self_sampled_position", "--json"]) == 0

@@ -430,9 +430,14 @@ class ClockedLKF:
 
         if not 0 <= alpha < np.inf:
             return Test(None, None, False)
+        import warnings
+
         self.alpha.value = float(alpha)
         try:
-            self.problem.solve(solver="CLARABEL")
+            with warnings.catch_warnings():
+                # "solution may be inaccurate": the status says so, and the re-check decides
+                warnings.simplefilter("ignore", UserWarning)
+                self.problem.solve(solver="CLARABEL")
         except cp.error.SolverError:
             return Test(None, None, True)
         t = self.t.value

@@ -88,7 +88,7 @@ def async_monte_carlo(adj, variant: str, settings: AsyncSettings | None = None,
 
 
 def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
-                     spec: str = "", progress=None) -> dict:
+                     spec: str = "", progress=None, h_min: float = 0.0) -> dict:
     """What the pipeline and the CLI report for one graph and variant.
 
     The Monte Carlo runs of :func:`async_monte_carlo`, the slowest periodic asynchronous
@@ -99,7 +99,11 @@ def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
     ``(0, τ̄]``, searched below that schedule's rate) to the settings' tolerance when
     ``settings.certify`` and the graph has at most ``settings.certify_max_agents`` agents
     (for the full protocol none exists, docs/asynchronous.md §5(a) and §3a, so none is
-    searched: ``certified`` is None).
+    searched: ``certified`` is None).  With ``h_min > 0`` (s, at most τ̄) every agent's
+    intervals lie in ``[h_min, τ̄]``: the search keeps to them, and the certificate is the
+    forward-weighted one at that ``h_min`` (position) or the clock-dependent one of
+    :mod:`~sdconsensus.asynchronous.clocked` (full; its settings ``clocked_*``).  The Monte
+    Carlo laws are the caller's to keep at or above ``h_min``.
 
     Returns
     -------
@@ -121,18 +125,26 @@ def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
     bound = async_upper_bound(adj, s.kp, s.kd, variant, s.tau_bar,
                               np.random.default_rng([s.seed, 1]), starts=s.bound_starts,
                               key="disagreement_rate", h_floor=s.search_h_floor,
-                              budget=s.search_budget)
+                              budget=s.search_budget, h_min=h_min)
     say(f"slowest-schedule search: {bound['rate']:.6f} 1/s after {bound['evaluations']} "
         f"schedules, {time.perf_counter() - t0:.1f} s")
     t0 = time.perf_counter()
     # no sound certificate exceeds the rate of an admissible schedule: search below it
     cap = max(float(bound["rate"]), s.tol)
     cert = None
-    if certify and variant == "full":
-        say("certificate: none exists for the full protocol (docs/asynchronous.md 5(a), 3a); "
-            "not searched")
+    if certify and variant == "full" and h_min > 0 and bound["rate"] > 0:
+        from sdconsensus.asynchronous.clocked import certify_clocked
+
+        cert = certify_clocked(adj, s.kp, s.kd, variant, s.tau_bar, h_min, tol=s.clocked_tol,
+                               alpha_max=cap, guess=0.9 * cap, degree=s.clocked_degree,
+                               pieces=s.clocked_pieces).alpha
+        say(f"certificate (intervals in [{h_min:g}, {s.tau_bar:g}] s): {cert} 1/s in "
+            f"{time.perf_counter() - t0:.1f} s")
+    elif certify and variant == "full":
+        say("certificate: with intervals in (0, tau_bar] no positive rate exists for the full "
+            "protocol (docs/asynchronous.md 5); not searched")
     elif certify:
-        cert = certify_forward(adj, s.kp, s.kd, variant, s.tau_bar, tol=s.tol,
+        cert = certify_forward(adj, s.kp, s.kd, variant, s.tau_bar, h_min=h_min, tol=s.tol,
                                alpha_max=cap, guess=GUESS_FRACTION * cap).alpha
         say(f"certificate: {cert} 1/s in {time.perf_counter() - t0:.1f} s")
     return dict(rows=rows, slowest_schedule_rate=float(bound["rate"]),

@@ -394,8 +394,13 @@ def cmd_async(args):
         domains.check_horizon(args.horizon, args.tau_bar, "--horizon")
     except DomainError as exc:
         raise UsageError(str(exc)) from None
+    if args.h_min > args.tau_bar:
+        raise UsageError(f"--h-min {args.h_min:g} is above --tau-bar {args.tau_bar:g}: no "
+                         "schedule is admissible")
     try:
         low, high = law_bounds(args.tau_bar, args.horizon)
+        # the laws keep to the minimum interval the certificate assumes
+        low = max(low, args.h_min)
         domains.check("sampling_instants", args.horizon / low * n,
                       "--horizon (broadcasts of one run)")
         # low and high follow --tau-bar: they must be set when the settings are made, as
@@ -403,7 +408,8 @@ def cmd_async(args):
         # certificate on every graph the domain admits
         flags = argparse.Namespace(**vars(args), low=low, high=high)
         settings = AsyncSettings.from_args(flags).replace(certify_max_agents=max_agents)
-        exp = asy.async_experiment(g.adjacency, args.variant, settings, spec=args.graph)
+        exp = asy.async_experiment(g.adjacency, args.variant, settings, spec=args.graph,
+                                   h_min=args.h_min)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     rows, cert = exp["rows"], exp["certified"]
@@ -412,7 +418,7 @@ def cmd_async(args):
         if math.isfinite(r["rate"]):
             laws.setdefault(r["law"], []).append(r["rate"])
     return dict(graph=args.graph, kp=args.kp, kd=args.kd, tau_bar=args.tau_bar,
-                variant=args.variant, certified=cert,
+                h_min=args.h_min, variant=args.variant, certified=cert,
                 slowest_schedule=exp["slowest_schedule_rate"],
                 runs={law: {"min": float(min(v)), "max": float(max(v)), "n": len(v)}
                       for law, v in laws.items()},

@@ -78,7 +78,8 @@ EXAMPLES = {
   sdconsensus design --graph paper --variant position --method derived,lifted --json""",
     "async": """examples:
   sdconsensus async --graph paper --variant position --tau-bar 1
-  sdconsensus async --graph ring:5 --variant full --runs 2 --no-certificate --json""",
+  sdconsensus async --graph ring:5 --variant full --runs 2 --no-certificate --json
+  sdconsensus async --graph ring:4 --variant full --h-min 0.2 --runs 1""",
 }
 
 
@@ -353,6 +354,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="root seed (default the pipeline's)")
     a.add_argument("--tol", type=_number("tol", "--tol"), default=ASYNC.tol, metavar="X",
                    help="search tolerance of the certificate in 1/s (default 1e-4)")
+    a.add_argument("--h-min", type=_number("h_min", "--h-min"), default=0.0, metavar="S",
+                   help="minimum broadcast interval of every agent in s, at most --tau-bar "
+                        "(default 0); with the full protocol the certificate then exists "
+                        "(docs/asynchronous.md 3b), and the Monte Carlo laws keep to it")
     a.add_argument("--no-certificate", action="store_true",
                    help="skip the certificate (its LMI grows with the agents)")
     _budget_and_json(a)

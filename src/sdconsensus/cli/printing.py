@@ -270,8 +270,11 @@ def print_design(rec, seconds):
 def print_async(rec):
     """The answer of ``async``: certificate, slowest schedule and fitted Monte Carlo rates."""
     d = _digits(1e-3)
+    h_min = rec.get("h_min", 0.0) or 0.0
     print(f"graph {rec['graph']}, {rec['variant']} protocol, kp = {rec['kp']:g}, "
-          f"kd = {rec['kd']:g}, tau_bar = {rec['tau_bar']:g} s (per agent)")
+          f"kd = {rec['kd']:g}, intervals in "
+          + (f"[{h_min:g}, {rec['tau_bar']:g}]" if h_min > 0 else f"(0, {rec['tau_bar']:g}]")
+          + " s (per agent)")
     if not rec["certified_attempted"]:
         print("certified asynchronous rate: not attempted (--no-certificate)")
     else:
