@@ -102,3 +102,25 @@ def agents_ivp(adj, kp, kd, variant, x0, v0, intervals):
 
         y = solve_ivp(f, (0.0, h), y, rtol=1e-11, atol=1e-12).y[:, -1]
     return y[:n], y[n:]
+
+
+def realigning_schedule(rng, n, tau_bar, h_min, period, extra=3):
+    """Per agent, broadcast instants in [0, period) starting at 0, every gap (cyclic) in
+    [h_min, τ̄], so that all agents broadcast together at 0 and at ``period``: ``k`` gaps
+    (``k`` from the fewest τ̄ allows to ``extra`` more, within what h_min allows)
+    ``h_min + (period − k h_min) · Dirichlet``, redrawn until the longest is at most τ̄
+    (equal gaps when no draw is)."""
+    out = []
+    lo = int(np.ceil(period / tau_bar - 1e-12))
+    hi = int(np.floor(period / h_min + 1e-12)) if h_min > 0 else lo + extra
+    for _ in range(n):
+        k = int(rng.integers(lo, min(hi, lo + extra) + 1))
+        g = np.full(k, period / k)
+        for _ in range(200):
+            d = h_min + (period - k * h_min) * rng.dirichlet(np.ones(k))
+            if d.max() <= tau_bar:
+                g = d
+                break
+        assert h_min - 1e-12 <= g.min() and g.max() <= tau_bar + 1e-12
+        out.append(np.concatenate([[0.0], np.cumsum(g)[:-1]]))
+    return out

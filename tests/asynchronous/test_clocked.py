@@ -5,6 +5,7 @@ exact periodic maps of admissible schedules (no certificate algebra involved).""
 
 import numpy as np
 import pytest
+from helpers import realigning_schedule
 from scipy.linalg import expm
 
 from sdconsensus import graphs
@@ -25,23 +26,6 @@ def _to_event(model):
     T = np.block([[model.C, np.zeros((2 * n - 1, n))], [-Bst, np.eye(n)]])
     R = np.block([[model.C.T, np.zeros((2 * n, n))], [Bst @ model.C.T, np.eye(n)]])
     return T, R
-
-
-def _schedule(rng, n, tau_bar, h_min, period):
-    """Per agent, instants in [0, period) from 0, every cyclic gap in [h_min, τ̄]."""
-    out = []
-    lo, hi = int(np.ceil(period / tau_bar - 1e-12)), int(np.floor(period / h_min + 1e-12))
-    for _ in range(n):
-        k = int(rng.integers(lo, min(hi, lo + 4) + 1))
-        g = np.full(k, period / k)
-        for _ in range(200):
-            d = h_min + (period - k * h_min) * rng.dirichlet(np.ones(k))
-            if d.max() <= tau_bar:
-                g = d
-                break
-        assert h_min - 1e-12 <= g.min() and g.max() <= tau_bar + 1e-12
-        out.append(np.concatenate([[0.0], np.cumsum(g)[:-1]]))
-    return out
 
 
 def test_event_model_is_the_simulators_flow_and_broadcast():
@@ -139,7 +123,7 @@ def test_exact_periodic_maps_respect_the_path_certificate(path_certificate):
     worst = -np.inf
     for period in (1.0, 1.3, 2.0, 2.9):
         for _ in range(8):
-            inst = _schedule(rng, 3, 1.0, 0.2, period)
+            inst = realigning_schedule(rng, 3, 1.0, 0.2, period, extra=4)
             Phi = T @ _all_broadcast(m) @ _monodromy(A, m.W, m.b, inst, period) @ R
             D = Phi.T @ cert.P0 @ Phi - np.exp(-2 * cert.alpha * period) * cert.P0
             worst = max(worst, np.linalg.eigvalsh(0.5 * (D + D.T)).max())

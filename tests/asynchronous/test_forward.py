@@ -4,6 +4,7 @@ obstruction for the full protocol, and the paper's example against simulations."
 
 import numpy as np
 import pytest
+from helpers import realigning_schedule
 
 from sdconsensus import asynchronous as asy
 from sdconsensus import graphs
@@ -74,26 +75,6 @@ def test_bad_h_min_is_refused():
         asy.ForwardLKF(PATH3, KP, KD, "position", 1.0, h_min=1.5)
     assert asy.check_forward_certificate(asy.async_model(PATH3, KP, KD, "position"), 1.0, 2.0,
                                          0.1, *([np.eye(2)] * 5)) == -np.inf
-
-
-def _schedule(rng, n, tau_bar, h_min, period):
-    """Per agent, broadcast instants in [0, period) starting at 0, every gap (cyclic) in
-    [h_min, τ̄]: ``k`` gaps ``h_min + (period − k h_min) · Dirichlet``, redrawn until the
-    longest is at most τ̄ (equal gaps when no draw is)."""
-    out = []
-    lo = int(np.ceil(period / tau_bar - 1e-12))
-    hi = int(np.floor(period / h_min + 1e-12)) if h_min > 0 else lo + 3
-    for _ in range(n):
-        k = int(rng.integers(lo, min(hi, lo + 3) + 1))
-        g = np.full(k, period / k)
-        for _ in range(200):
-            d = h_min + (period - k * h_min) * rng.dirichlet(np.ones(k))
-            if d.max() <= tau_bar:
-                g = d
-                break
-        assert h_min - 1e-12 <= g.min() and g.max() <= tau_bar + 1e-12
-        out.append(np.concatenate([[0.0], np.cumsum(g)[:-1]]))
-    return out
 
 
 @pytest.fixture(scope="module", params=[0.0, 0.4])
@@ -172,7 +153,7 @@ def test_exact_periodic_maps_respect_the_certificate(small_certificate):
     worst = -np.inf
     for period in (1.0, 1.7, 2.0, 3.1):
         for _ in range(6):
-            inst = _schedule(rng, 3, 1.0, cert.h_min, period)
+            inst = realigning_schedule(rng, 3, 1.0, cert.h_min, period)
             Pi = _monodromy(A, model.W, model.b, inst, period)
             G = model.C @ Pi[:6, :6] @ model.C.T
             D = G.T @ cert.P @ G - np.exp(-2 * cert.alpha * period) * cert.P

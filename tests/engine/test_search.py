@@ -49,3 +49,27 @@ def test_a_tolerance_below_float_spacing_ends(tol):
     assert len(calls) < 80 and res.alpha == pytest.approx(0.3, abs=1e-13)
     with pytest.raises(ValueError, match="tol"):
         engine.max_alpha(test, 1.0, float("nan"))
+
+
+def test_search_from_guess_restarts_from_zero_and_counts_every_solve():
+    """A guess below the threshold narrows the bracket; one above it costs its solves and
+    the search starts again from 0; a guess outside (0, hi) is ignored."""
+    seen = []
+
+    def test(a):
+        seen.append(a)
+        ok = a <= 0.3
+        return engine.Test(object() if ok else None, 0.3 - a, False)
+
+    def search(lo):
+        return engine.max_alpha(test, 0.31, 1e-3, lo=lo, probe=False)
+
+    plain = engine.search_from_guess(search, 0.31)
+    good = engine.search_from_guess(search, 0.31, guess=0.28)
+    seen.clear()
+    wrong = engine.search_from_guess(search, 0.31, guess=0.305)
+    assert seen[0] == 0.305 and 0.0 in seen  # the guess, then again from 0
+    for r in (plain, good, wrong):
+        assert r.alpha == pytest.approx(0.3, abs=1e-3)
+    assert good.n_solves < plain.n_solves and wrong.n_solves == len(seen)
+    assert engine.search_from_guess(search, 0.31, guess=0.5).n_solves == plain.n_solves

@@ -36,10 +36,19 @@ from scipy.linalg import orth
 
 from sdconsensus import domains
 from sdconsensus.asynchronous.functional import async_model
-from sdconsensus.engine.search import DEFAULT_MARGIN, ModeCertificate, Test, max_alpha
+from sdconsensus.engine import (
+    DEFAULT_MARGIN,
+    ModeCertificate,
+    Test,
+    max_alpha,
+    search_from_guess,
+)
 
 #: polynomial degrees of the clock dependence the search accepts
 DEGREES = (2, 4, 6)
+#: the search's bracket starts at this fraction of its cap (the slowest schedule's rate;
+#: on the paper's example the certificate is 94–97 % of it), and again at 0 if not certified
+GUESS_FRACTION = 0.9
 
 
 def _he(X, F, alpha):
@@ -356,10 +365,6 @@ class ClockedLKF:
         P0 = self.P0 = cp.Variable((d, d), symmetric=True)
         cons = [cp.trace(P0) == d]
         cons += [P0[de + j, de + k] == 0 for j in range(n) for k in range(j + 1, n)]
-
-        def he(X):
-            return X @ F + F.T @ X + 2 * alpha * X
-
         self.C, self.G, self.H = [], [], []
         for j in range(n):
             E, U = model.E[j], model.U[j]
@@ -370,19 +375,18 @@ class ClockedLKF:
             D = P0 - model.jump(j) @ P0 @ model.jump(j)
             Dj = E @ D @ E.T
             cons.append(E.T @ Dj @ E == D)
+            T = U @ E.T
+
+            def phi(X, E=E, U=U):
+                return U @ _he(E.T @ X @ E, F, alpha) @ U.T
+
             A, Cj = np.zeros((k, k)), []
             for i in range(len(knots) - 1):
                 Li = knots[i + 1] - knots[i]
                 Cs = [cp.Variable((k, k), symmetric=True) for _ in range(self.degree)]
                 Cj.append(Cs)
                 _sos(cp, [Gj + A - t * Ik] + Cs, Li, k, cons)
-
-                def phi(X, E=E, U=U):
-                    M = E.T @ X @ E
-                    return U @ he(M) @ U.T
-
                 flow = [Hj - phi(A) - t * Iu] + [np.zeros((u, u))] * self.degree
-                T = U @ E.T
                 for q in range(1, self.degree + 1):
                     flow[q - 1] = flow[q - 1] - q * (T @ Cs[q - 1] @ T.T)
                     flow[q] = flow[q] - phi(Cs[q - 1])
@@ -398,7 +402,8 @@ class ClockedLKF:
             self.H.append(Hj)
         cons.append(P0 - sum(E.T @ G @ E for E, G in zip(model.E, self.G, strict=True))
                     >> t * np.eye(d))
-        cons.append(-he(P0) - sum(U.T @ H @ U for U, H in zip(model.U, self.H, strict=True))
+        cons.append(-_he(P0, F, alpha) - sum(U.T @ H @ U
+                                             for U, H in zip(model.U, self.H, strict=True))
                     >> t * np.eye(d))
         cons.append(t <= 1)
         self.problem = cp.Problem(cp.Maximize(t), cons)
@@ -465,15 +470,7 @@ class ClockedLKF:
             return max_alpha(test, float(alpha_max), tol, lo=lo, margin=self.margin,
                              lam=self.h_min, probe=False)
 
-        if guess is not None and 0 < guess < alpha_max:
-            first = search(float(guess))
-            if first.alpha is not None:
-                return first
-            again = search(0.0)
-            again.n_solves += first.n_solves
-            again.solver_failures += first.solver_failures
-            return again
-        return search(0.0)
+        return search_from_guess(search, float(alpha_max), guess)
 
 
 def certify_clocked(adj, kp: float, kd: float, variant: str, tau_bar: float, h_min: float,
@@ -482,3 +479,15 @@ def certify_clocked(adj, kp: float, kd: float, variant: str, tau_bar: float, h_m
     """Largest rate certified by :class:`ClockedLKF` (``lam`` holds ``h_min``)."""
     return ClockedLKF(adj, kp, kd, variant, tau_bar, h_min, **kw).max_alpha(
         tol, alpha_max, guess=guess, progress=progress)
+
+
+def certify_clocked_with(adj, variant: str, settings, h_min: float, cap: float,
+                         progress=None) -> ModeCertificate:
+    """:func:`certify_clocked` with the gains, τ̄ and ``clocked_*`` of an
+    :class:`~sdconsensus.settings.AsyncSettings`, below ``cap`` (1/s, the slowest admissible
+    schedule's rate) from :data:`GUESS_FRACTION` of it: the pipeline's job and the
+    command line search the same way."""
+    s = settings
+    return certify_clocked(adj, s.kp, s.kd, variant, s.tau_bar, h_min, tol=s.clocked_tol,
+                           alpha_max=cap, guess=GUESS_FRACTION * cap, degree=s.clocked_degree,
+                           pieces=s.clocked_pieces, progress=progress)

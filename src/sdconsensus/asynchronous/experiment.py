@@ -133,11 +133,9 @@ def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
     cap = max(float(bound["rate"]), s.tol)
     cert = None
     if certify and variant == "full" and h_min > 0 and bound["rate"] > 0:
-        from sdconsensus.asynchronous.clocked import certify_clocked
+        from sdconsensus.asynchronous.clocked import certify_clocked_with
 
-        cert = certify_clocked(adj, s.kp, s.kd, variant, s.tau_bar, h_min, tol=s.clocked_tol,
-                               alpha_max=cap, guess=0.9 * cap, degree=s.clocked_degree,
-                               pieces=s.clocked_pieces).alpha
+        cert = certify_clocked_with(adj, variant, s, h_min, cap).alpha
         say(f"certificate (intervals in [{h_min:g}, {s.tau_bar:g}] s): {cert} 1/s in "
             f"{time.perf_counter() - t0:.1f} s")
     elif certify and variant == "full":

@@ -46,6 +46,7 @@ from sdconsensus.engine import (
     ModeCertificate,
     Test,
     max_alpha,
+    search_from_guess,
 )
 from sdconsensus.settings import AsyncSettings
 
@@ -430,15 +431,7 @@ class ForwardLKF:
             return max_alpha(lambda a: self.test(a, tau_bar), float(alpha_max), tol, lo=lo,
                              margin=self.margin, lam=tau_bar, probe=False)
 
-        if guess is not None and 0 < guess < alpha_max:
-            first = search(float(guess))
-            if first.alpha is not None:
-                return first
-            again = search(0.0)
-            again.n_solves += first.n_solves
-            again.solver_failures += first.solver_failures
-            return again
-        return search(0.0)
+        return search_from_guess(search, float(alpha_max), guess)
 
     def max_tau_bar(self, alpha=0.0, tau_hi=10.0, tol=1e-3) -> ModeCertificate:
         """Largest τ̄ in ``[max(h_min, 1e-3), tau_hi)`` certified at rate α (the result's

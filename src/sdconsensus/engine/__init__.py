@@ -31,6 +31,7 @@ from sdconsensus.engine.search import (
     ModeCertificate,
     Test,
     max_alpha,
+    search_from_guess,
 )
 
 __all__ = [
@@ -47,5 +48,6 @@ __all__ = [
     "Test",
     "max_alpha",
     "quiet_stdout",
+    "search_from_guess",
     "svec_index",
 ]

@@ -159,3 +159,18 @@ def max_alpha(test, hi, tol, *, lo=0.0, margin=DEFAULT_MARGIN, probe=True, lam=N
         else:
             hi = x
     return result()
+
+
+def search_from_guess(search, hi, guess=None) -> ModeCertificate:
+    """``search(lo)`` (a :func:`max_alpha` run from ``lo``) started at ``guess`` when it lies
+    in ``(0, hi)``, and again from 0 if nothing is certified from there (the solves of both
+    counted): a good guess narrows the bracket, a wrong one costs its solves only."""
+    if guess is not None and 0 < guess < hi:
+        first = search(float(guess))
+        if first.alpha is not None:
+            return first
+        again = search(0.0)
+        again.n_solves += first.n_solves
+        again.solver_failures += first.solver_failures
+        return again
+    return search(0.0)

@@ -94,7 +94,7 @@ def asynchronous_clocked(*, bracket, clocked, asynchronous, spec, min_interval, 
     ``min_interval`` (the wildcard's value), searched below the slowest schedule of the
     bracket at that pair (which no certificate exceeds)."""
     from sdconsensus import graphs
-    from sdconsensus.asynchronous.clocked import certify_clocked
+    from sdconsensus.asynchronous.clocked import certify_clocked_with
 
     s, h_min = asynchronous, float(min_interval)
     start = time.perf_counter()
@@ -118,9 +118,7 @@ def asynchronous_clocked(*, bracket, clocked, asynchronous, spec, min_interval, 
                      "certified" if test.certificate is not None else "not certified",
                      test.margin, time.perf_counter() - start)
 
-        res = certify_clocked(adj, s.kp, s.kd, "full", s.tau_bar, h_min, tol=s.clocked_tol,
-                              alpha_max=cap, guess=0.9 * cap, degree=s.clocked_degree,
-                              pieces=s.clocked_pieces, progress=progress)
+        res = certify_clocked_with(adj, "full", s, h_min, cap, progress=progress)
         out.update(attempted=True, certified=res.alpha, solves=res.n_solves,
                    solver_failures=res.solver_failures)
         if res.certificate is not None:
