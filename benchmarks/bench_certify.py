@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from sdconsensus import families
-from sdconsensus.families import lmi
+from sdconsensus.families import enclosures, lmi
 from sdconsensus.graphs import from_spec, spectrum
 from sdconsensus.modes import system_matrices
 
@@ -55,6 +55,9 @@ def time_family(method, variant, lams, repeat):
         solvers[key] = _Timed(solvers[key], clock)
     times, solves = [], []
     for _ in range(repeat):
+        # the polar family keeps the exponentials e^{Ah}, Γ(h) between modes of one drift:
+        # each repetition certifies the two modes from nothing, as a network's run would
+        enclosures.clear_cache()
         for lam in lams:
             t0 = time.perf_counter()
             res = fam.max_alpha(lam)

@@ -38,7 +38,7 @@ def test_bad_budgets_are_refused_in_one_line(field, value):
 def test_the_paper_point_is_refined_to_one_percent_by_a_verified_polar_certificate():
     start = refinement.Bracket(0.2651, "lifted", 0.32182, "1")
     out = refinement.refine_mode(A, B, LAM2, 1.0, start, 0.01,
-                                 BracketSettings(search_length=8, search_starts=12))
+                                 BracketSettings(search_length=8, search_starts=12, max_order=16))
     assert out.refined == "met" and out.width <= 0.01
     assert out.lower_method.startswith("polar:") and 0.2932 <= out.lower <= out.upper
     # the upper side is the exact rate of the stored sequence, below constant sampling

@@ -1,6 +1,6 @@
 """The search for the largest certified α (sdconsensus.engine.search): a known threshold,
-a bisection without slopes, nothing certified at α = 0, and tolerances below the float
-spacing of the bracket."""
+a curved margin whose root lies near the cap, a bisection without slopes, nothing
+certified at α = 0, and tolerances below the float spacing of the bracket."""
 
 import pytest
 
@@ -20,6 +20,32 @@ def test_search_on_a_known_threshold():
         assert res.n_solves <= 6
         # every accepted point is a tested, feasible one
         assert all(a < root for a, _ in res.accepted)
+
+
+def _curved(root, k):
+    """Margin ``(1 − α)^k − (1 − root)^k``: convex for k > 1, feasible iff α < root, with
+    its slope on both sides (as a linear programme's margin reports it)."""
+    def test(a):
+        t = (1 - a) ** k - (1 - root) ** k
+        return engine.Test("c" if a < root else None, t, False, -k * (1 - a) ** (k - 1))
+    return test
+
+
+@pytest.mark.parametrize("k", [2.0, 3.0, 6.0])
+def test_a_root_close_to_the_cap_is_reached_from_the_failed_probe(k):
+    """A margin that bends upwards (k > 1) makes steps from the feasible side undershoot
+    (on these, 7–11 solves when only that side was used); a root near the cap is reached
+    from the failed probe's own margin and slope, without the solve at the bracket's
+    bottom."""
+    for root in (0.4995, 0.498, 0.45):
+        res = engine.max_alpha(_curved(root, k), 0.5, 1e-4)
+        assert root - 1e-4 <= res.alpha < root
+        assert 0.0 not in [a for a, _ in res.accepted]
+        assert res.n_solves <= 5
+    # far from the cap the bottom is tried first, as before, and the bracket still closes
+    far = engine.max_alpha(_curved(0.2, k), 0.5, 1e-4)
+    assert 0.2 - 1e-4 <= far.alpha < 0.2 and far.accepted[0][0] == 0.0
+    assert far.n_solves <= 8
 
 
 def test_search_without_slopes_is_a_bisection():

@@ -1,15 +1,15 @@
 """The polar certificate V(y) = |y|² p(θ) proved without a solver
 (sdconsensus.families.polar_proof): the trigonometric basis and its coefficient bounds, the
 quadratic form of order one, the verification refusing what does not hold, and the interval
-enclosures of the maps.  ``full_lam2`` (tests/conftest.py) is the polar certificate of the
-paper's slowest mode."""
+enclosures it keeps per mode (the enclosures themselves: test_enclosures.py).
+``full_lam2`` (tests/conftest.py) is the polar certificate of the paper's slowest mode."""
 import numpy as np
 import pytest
 from helpers import worst_log_ratio as _worst_log_ratio
 
 from sdconsensus.families import polar_proof as polar
 from sdconsensus.graphs import from_spec, spectrum
-from sdconsensus.modes import interval_map, system_matrices
+from sdconsensus.modes import interval_map
 
 LAM = spectrum(from_spec("paper").adjacency).eigenvalues[1:]
 HS = np.unique(np.concatenate([np.geomspace(1e-7, 1.0, 5000), np.linspace(1e-4, 1.0, 5000)]))
@@ -73,18 +73,6 @@ def test_a_floor_stops_only_verifications_that_cannot_reach_it(full_lam2):
     assert polar.polar_rate(c.coef, c.order, A, Bd, 1.0, floor=rate) == (rate, boxes)
     stopped, counted = polar.polar_rate(c.coef, c.order, A, Bd, 1.0, floor=rate + 1e-3)
     assert stopped == -np.inf and counted < boxes
-
-
-def test_interval_arithmetic_encloses_the_maps(rng):
-    A, B = system_matrices(1.0, 2.0, "full")
-    Bd = LAM[0] * B
-    hs = list(rng.uniform(1e-6, 2.0, 8))
-    nodes = polar.map_enclosures(A, Bd, hs)
-    for h, n in zip(hs, nodes, strict=True):
-        Phi = interval_map(A, Bd, h)
-        assert np.all(np.abs(Phi - n["mid"]) <= n["rad"] + 1e-15)
-        assert np.linalg.norm(Phi, 2) <= n["phi"]
-        assert np.linalg.norm(Phi - np.eye(2), 2) <= n["xi"] * (1 + 1e-9)
 
 
 @pytest.mark.xdist_group("polar")

@@ -67,7 +67,7 @@ class ConicFamily:
         if sol.x is None:
             return Test(None, None, True)
         if not sol.t > self.margin:
-            return Test(None, sol.t, False)
+            return Test(None, sol.t, False, self._slope(lam, alpha, pts, sol))
         cert = self.accept(lam, alpha, sol)
         if cert is None:
             return Test(None, sol.t, True)

@@ -1,8 +1,9 @@
 """The one search for the largest certified α, and what it reports.
 
 :func:`max_alpha` keeps a bracket ``[lo, hi]`` with a re-checked certificate at ``lo``
-and none at ``hi`` and narrows it by regula falsi on the solver's margin ``t*(α)``
-(Illinois variant, bisection when the margin is unknown) until ``hi − lo ≤ tol``.  It
+and none at ``hi`` and narrows it by Newton-type steps on the solver's margin ``t*(α)``
+and its slope (from the feasible side, else back from the infeasible side; bisection
+when neither is usable) until ``hi − lo ≤ tol``.  It
 only sees a callable ``α -> Test``: every family (:mod:`sdconsensus.engine.family`) and
 the asynchronous functional search the same way, with the same failure accounting.
 """
@@ -54,10 +55,13 @@ def max_alpha(test, hi, tol, *, lo=0.0, margin=DEFAULT_MARGIN, probe=True, lam=N
     (from the duals) are known, and the next point is the root of
     ``t*(α) = margin`` under the model ``t* − margin ≈ C (r − α)^k``: one point gives
     Newton's step (k = 1), two give k as well, which covers a margin that bends either
-    way.  (Beyond the boundary ``t*`` is flat and says little, so only ``hi`` is kept
-    from there.)  Once the estimate is within a few tolerances of ``lo`` the point is
+    way.  Where that estimate is unusable or lies beyond ``hi`` (a margin bending
+    upwards makes these steps undershoot, then overshoot), Newton's step back from the
+    last infeasible point is taken, aimed half a tolerance short of the root; it is also
+    tried straight after a probe that only just failed, which may spare the solve at
+    ``lo``.  Once the estimate is within a few tolerances of ``lo`` the point is
     pushed half a tolerance beyond it so that the bracket closes; where no estimate
-    is usable, or it lies beyond ``hi``, the bracket is halved.  No point is closer
+    is usable, the bracket is halved.  No point is closer
     than ``0.45·tol`` to an end, so every step shrinks the bracket; the loop ends when
     ``hi − lo ≤ tol``.
 
@@ -107,24 +111,54 @@ def max_alpha(test, hi, tol, *, lo=0.0, margin=DEFAULT_MARGIN, probe=True, lam=N
         a, c = max(accepted, key=lambda ac: ac[0])
         return ModeCertificate(lam, a, c, solves, failures, accepted)
 
-    if probe and hi - 0.5 * tol > lo:
-        x = hi - 0.5 * tol
-        if attempt(x).certificate is not None:
-            return result()
-        hi = x
-    r = attempt(lo)
-    if r.certificate is None and not r.failed:
-        return result()  # infeasible at the bottom of the bracket: nothing to search
-    have_lo = r.certificate is not None
     # feasible points with a usable slope: (α, (t* − margin) / |dt*/dα|)
     steps = []
+    # the last infeasible point with a usable margin and slope: (α, its Newton step back)
+    right = None
 
     def remember(alpha, r):
-        if (r.certificate is not None and r.margin is not None and r.slope is not None
-                and np.isfinite(r.slope) and r.slope < 0):
-            steps.append((alpha, (r.margin - margin) / -r.slope))
+        nonlocal right
+        usable = (r.margin is not None and r.slope is not None and np.isfinite(r.margin)
+                  and np.isfinite(r.slope) and r.slope < 0)
+        if r.certificate is not None:
+            if usable:
+                steps.append((alpha, (r.margin - margin) / -r.slope))
+        elif not r.failed:
+            right = (alpha, (margin - r.margin) / -r.slope) if usable else None
 
-    remember(lo, r)
+    def back_step():
+        """Newton's step back from an infeasible ``hi``, half a tolerance short of the
+        root (a certificate right at the boundary is the worst shaped), if it lands
+        inside the bracket."""
+        if right is None or right[0] != hi:
+            return None
+        est = hi - right[1] - 0.5 * tol
+        return est if lo + 0.45 * tol < est < hi - 0.45 * tol else None
+
+    have_lo = False
+    if probe and hi - 0.5 * tol > lo:
+        x = hi - 0.5 * tol
+        r = attempt(x)
+        if r.certificate is not None:
+            return result()
+        hi = x
+        remember(x, r)
+        # a probe that only just failed (a mode certified close to the cap): its
+        # Newton step back is tried before the bottom of the bracket, which it may spare
+        x = back_step()
+        if x is not None and hi - x <= 0.25 * (hi - lo):
+            r = attempt(x)
+            remember(x, r)
+            if r.certificate is not None:
+                lo, have_lo = x, True
+            else:
+                hi = x
+    if not have_lo:
+        r = attempt(lo)
+        if r.certificate is None and not r.failed:
+            return result()  # infeasible at the bottom of the bracket: nothing to search
+        have_lo = r.certificate is not None
+        remember(lo, r)
     while hi - lo > tol:
         x = None
         if have_lo and steps and steps[-1][0] == lo:
@@ -148,6 +182,9 @@ def max_alpha(test, hi, tol, *, lo=0.0, margin=DEFAULT_MARGIN, probe=True, lam=N
                 if lo < est < hi:
                     x = est
         if x is None:
+            # the feasible side's model overshoots: the infeasible side's step, or halve
+            x = back_step()
+        if x is None:
             x = 0.5 * (lo + hi)
         x = min(max(x, lo + 0.45 * tol), hi - 0.45 * tol)
         if not lo < x < hi:
@@ -155,9 +192,9 @@ def max_alpha(test, hi, tol, *, lo=0.0, margin=DEFAULT_MARGIN, probe=True, lam=N
         r = attempt(x)
         if r.certificate is not None:
             lo, have_lo = x, True
-            remember(x, r)
         else:
             hi = x
+        remember(x, r)
     return result()
 
 

@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from sdconsensus.modes import interval_map
+from sdconsensus.families.enclosures import map_enclosures
 
 #: unit round-off of IEEE double precision
 _U = 2.0 ** -53
@@ -118,68 +118,6 @@ def unit_vectors(theta):
 
 
 # -- the verification ------------------------------------------------------------------
-def _arb_norm(M):
-    """An upper bound on the spectral norm of an arb matrix (its Frobenius norm)."""
-    total = 0.0
-    for i in range(M.nrows()):
-        for j in range(M.ncols()):
-            e = M[i, j]
-            total += (abs(float(e.mid())) + float(e.rad())) ** 2
-    return math.sqrt(total) * (1 + 8 * _U)
-
-
-def map_enclosures(A, Bd, hs):
-    """Rigorous data at each h, from one interval-arithmetic exponential per h.
-
-    ``exp(h [[A, I, B_d], [0, 0, 0], [0, 0, 0]])`` holds ``e^{Ah}``, ``Γ(h)`` and
-    ``Γ(h)B_d`` (python-flint's arb, 96 bits; the matrices' entries and h are the exact
-    values of their doubles).
-
-    Parameters
-    ----------
-    A, Bd : ndarray, shape (m, m)
-        The mode's drift and its sampled feedback ``λB``.
-    hs : sequence of float
-        Interval lengths (s).
-
-    Returns
-    -------
-    list of dict, one per h
-        ``mid`` and ``rad`` (shape (m, m)): ``Φ(h)`` lies entrywise within ``rad`` of
-        ``mid``; ``phi``, ``xi``, ``d1``, ``d2``: upper bounds on ``‖Φ‖``,
-        ``‖Φ − I‖ = ‖Γ A_cl‖``, ``‖Φ'‖ = ‖e^{Ah}A_cl‖`` and ``‖Φ''‖ = ‖A e^{Ah}A_cl‖``
-        (spectral norms).
-    """
-    from flint import arb, arb_mat, ctx
-
-    m = A.shape[0]
-    old = ctx.prec
-    ctx.prec = 96
-    try:
-        G = np.zeros((3 * m, 3 * m))
-        G[:m, :m], G[:m, m:2 * m], G[:m, 2 * m:] = A, np.eye(m), Bd
-        Ga = arb_mat([[arb(float(x)) for x in row] for row in G])
-        Aa = arb_mat([[arb(float(x)) for x in row] for row in A])
-        Acl = arb_mat([[arb(float(x)) for x in row] for row in A + Bd])
-        out = []
-        for h in hs:
-            E = (Ga * arb(float(h))).exp()
-            eA = arb_mat([[E[i, j] for j in range(m)] for i in range(m)])
-            Gam = arb_mat([[E[i, m + j] for j in range(m)] for i in range(m)])
-            GB = arb_mat([[E[i, 2 * m + j] for j in range(m)] for i in range(m)])
-            Phi = eA + GB
-            mid = np.array([[float(Phi[i, j].mid()) for j in range(m)] for i in range(m)])
-            rad = np.array([[float(Phi[i, j].rad()) for j in range(m)] for i in range(m)])
-            # the distance from a double near mid to the true value, rounded up
-            rad = rad * (1 + 1e-6) + np.abs(mid) * 2 * _U
-            d1 = eA * Acl
-            out.append(dict(mid=mid, rad=rad, phi=_arb_norm(Phi), xi=_arb_norm(Gam * Acl),
-                            d1=_arb_norm(d1), d2=_arb_norm(Aa * d1)))
-        return out
-    finally:
-        ctx.prec = old
-
-
 class _Evaluator:
     """Node values of ``V(Φ(h)u_θ)`` and ``p(θ)`` with rigorous error bounds, cached."""
 
@@ -201,10 +139,9 @@ class _Evaluator:
         """Per h: Φ in floating point, the rigorous bound on its error, and the norms."""
         missing = sorted({float(h) for h in np.unique(hs) if float(h) not in self._node})
         if missing:
-            fl = interval_map(self.A, self.Bd, np.array(missing))
-            for h, f, d in zip(missing, fl, map_enclosures(self.A, self.Bd, missing), strict=True):
-                err = float(np.sqrt(((np.abs(f - d["mid"]) + d["rad"]) ** 2).sum()))
-                self._node[h] = dict(d, float=f, err=err)
+            enc = map_enclosures(self.A, self.Bd, missing)
+            for i, h in enumerate(missing):
+                self._node[h] = {k: v[i] for k, v in enc.items()}
         return [self._node[float(h)] for h in hs]
 
     def node_arrays(self, hs):
@@ -213,7 +150,7 @@ class _Evaluator:
         uh, inv = np.unique(np.asarray(hs, float), return_inverse=True)
         nodes = self.nodes(uh)
         out = {k: np.array([nd[k] for nd in nodes]) for k in ("err", "phi", "xi", "d1", "d2")}
-        out["float"] = np.stack([nd["float"] for nd in nodes])
+        out["float"] = np.stack([nd["mid"] for nd in nodes])
         return {k: v[inv] for k, v in out.items()}
 
     def p(self, theta):
@@ -389,10 +326,20 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
         h_s = 1e-3 * tau_bar
         d0, d1, d2, _ = _segment_norm_bounds(ev, np.array([0.0]), np.array([h_s]))
         slack = -strip_bound(aim)
-        h_s = min(h_s, max(slack, 0.0) / float(mhh(aim, h_s, d0, d1, d2)[0]))
-        if not h_s > 0:
+        fit = max(slack, 0.0) / float(mhh(aim, h_s, d0, d1, d2)[0])
+        if not fit > 0:
             return -np.inf, boxes
-    edges = [h_min if h_min > 0 else h_s]
+        # a shorter strip is h_s halved until it fits, so that the nodes below (and, by
+        # the halving splits, inside) the cells are shared by every candidate and mode
+        # of these matrices (their enclosures are cached, enclosures.drift_enclosures)
+        halvings = 0 if fit >= h_s else min(1060, math.ceil(math.log2(h_s / fit)))
+        while halvings and h_s * 2.0 ** -halvings > fit:
+            halvings += 1
+        if h_s * 2.0 ** -halvings == 0:
+            return -np.inf, boxes
+    top = h_min if h_min > 0 else h_s
+    edges = [] if h_min > 0 else [h_s * 2.0 ** -k for k in range(halvings, 0, -1)]
+    edges.append(top)
     while edges[-1] < tau_bar:
         edges.append(min(edges[-1] + min(0.25 * edges[-1], tau_bar / 32), tau_bar))
     n0 = 64
