@@ -112,6 +112,21 @@ def test_path_certificate_reaches_the_slowest_schedule(path_certificate):
     assert lkf.test(1.05 * bound["rate"]).certificate is None
 
 
+def test_the_margins_slope_from_the_duals_matches_a_difference(path_certificate):
+    """dt*/dα from the duals (the search's Newton steps) against a central difference of
+    the margin over ±5e-3.  The margin of this SDP is not smooth everywhere (at 0.05 the
+    duals' slope is −0.057, the one-sided difference over 1e-4 −0.056, the central one
+    −0.045), so only the sign and the size are held; beyond the boundary the margin is
+    flat near zero, and so is its slope."""
+    lkf, bound, _ = path_certificate
+    for alpha in (0.05, 0.07):
+        r = lkf.test(alpha)
+        diff = (lkf.test(alpha + 5e-3).margin - lkf.test(alpha - 5e-3).margin) / 1e-2
+        assert r.slope < 0 and 0.5 <= r.slope / diff <= 2.0
+    beyond = lkf.test(1.05 * bound["rate"])
+    assert beyond.certificate is None and abs(beyond.slope) < 1e-3
+
+
 def test_exact_periodic_maps_respect_the_path_certificate(path_certificate):
     """At an instant where every agent broadcasts, V = z̃ᵀP_0z̃; over a period T that starts
     and ends there the theorem gives ``ΦᵀP_0Φ ⪯ e^{−2αT}P_0`` with Φ the exact map (the

@@ -37,6 +37,7 @@ from scipy.linalg import orth
 from sdconsensus import domains
 from sdconsensus.asynchronous.functional import async_model
 from sdconsensus.engine import (
+    CLARABEL_OPTIONS,
     DEFAULT_MARGIN,
     ModeCertificate,
     Test,
@@ -407,6 +408,26 @@ class ClockedLKF:
                     >> t * np.eye(d))
         cons.append(t <= 1)
         self.problem = cp.Problem(cp.Maximize(t), cons)
+        # the constraints α enters (the flow conditions): their duals give dt*/dα
+        self._with_alpha = [c for c in cons if c.parameters()]
+
+    def _slope(self, alpha):
+        """``dt*/dα`` at the solution just found: by the envelope theorem, the sum over the
+        constraints ``g_c(x, α) ⪰ 0`` (or ``= 0``) of ``⟨Y_c, ∂g_c/∂α⟩``, ``Y_c`` their duals
+        (cvxpy's sign for a maximisation); each ``g_c`` is affine in α, so ``∂g_c/∂α`` is
+        ``g_c(x, α + 1) − g_c(x, α)`` at the solution's ``x``.  None where a dual is missing."""
+        duals = [c.dual_value for c in self._with_alpha]
+        if any(d is None for d in duals):
+            return None
+        now = [np.asarray(c.expr.value, float) for c in self._with_alpha]
+        self.alpha.value = float(alpha) + 1.0
+        try:
+            later = [np.asarray(c.expr.value, float) for c in self._with_alpha]
+        finally:
+            self.alpha.value = float(alpha)
+        slope = sum(float(np.sum(np.asarray(d, float) * (b - a)))
+                    for d, a, b in zip(duals, now, later, strict=True))
+        return slope if np.isfinite(slope) else None
 
     def _certificate(self, alpha, t):
         """The solution as a :class:`ClockedCertificate`, ``P_0``'s gaps projected onto
@@ -442,18 +463,19 @@ class ClockedLKF:
             with warnings.catch_warnings():
                 # "solution may be inaccurate": the status says so, and the re-check decides
                 warnings.simplefilter("ignore", UserWarning)
-                self.problem.solve(solver="CLARABEL")
+                self.problem.solve(solver="CLARABEL", **CLARABEL_OPTIONS)
         except cp.error.SolverError:
             return Test(None, None, True)
         t = self.t.value
         if self.problem.status not in ("optimal", "optimal_inaccurate") or t is None:
             return Test(None, None, True)
+        slope = self._slope(alpha)
         if not t > self.margin:
-            return Test(None, float(t), False)
+            return Test(None, float(t), False, slope)
         cert = self._certificate(alpha, t)
         if not cert.checked_margin > 0.5 * self.margin:
             return Test(None, float(t), True)
-        return Test(cert, float(t), False)
+        return Test(cert, float(t), False, slope)
 
     def max_alpha(self, tol=1e-3, alpha_max=1.0, guess=None, progress=None) -> ModeCertificate:
         """Largest certified α below ``alpha_max``; ``guess`` as in

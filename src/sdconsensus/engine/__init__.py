@@ -17,6 +17,7 @@ on this core.  Which module owns which concept:
 """
 
 from sdconsensus.engine.backends import (
+    CLARABEL_OPTIONS,
     DEFAULT_FALLBACK,
     FALLBACK_OPTIONS,
     Solution,
@@ -35,6 +36,7 @@ from sdconsensus.engine.search import (
 )
 
 __all__ = [
+    "CLARABEL_OPTIONS",
     "DEFAULT_FALLBACK",
     "DEFAULT_MARGIN",
     "FALLBACK_OPTIONS",

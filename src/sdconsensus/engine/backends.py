@@ -31,10 +31,17 @@ log = logging.getLogger(__name__)
 
 #: default solver chain after the primary backend: Clarabel without equilibration, SCS
 DEFAULT_FALLBACK = ("clarabel-noeq", "SCS")
+#: Clarabel's factorisation: faer's supernodal one on one thread.  The default ("auto",
+#: as many threads as cores) took 1.4–2.5 times as long on the asynchronous certificates
+#: on two cores, where the pipeline already runs one job per core; QDLDL as long on the
+#: clock-dependent one and 4 times as long on the forward-weighted one
+CLARABEL_OPTIONS = {"direct_solve_method": "faer", "max_threads": 1}
 #: options of a fallback solver: a first-order solver on an ill-conditioned problem
 #: (huge gains) would otherwise iterate for minutes before giving up; a bounded
-#: attempt that fails is "not certified", as any failure is
-FALLBACK_OPTIONS = {"SCS": {"max_iters": 4000, "time_limit_secs": 2.0}}
+#: attempt that fails is "not certified", as any failure is (Clarabel through cvxpy
+#: as through its own API)
+FALLBACK_OPTIONS = {"SCS": {"max_iters": 4000, "time_limit_secs": 2.0},
+                    "CLARABEL": CLARABEL_OPTIONS}
 
 
 @dataclasses.dataclass
@@ -174,6 +181,8 @@ def solve_clarabel(program, points, equilibrate, solvers):
         st.presolve_enable = False
         st.input_sparse_dropzeros = False
         st.chordal_decomposition_enable = False
+        for key, value in CLARABEL_OPTIONS.items():
+            setattr(st, key, value)
         st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = program.tol
         st.equilibrate_enable = equilibrate
         q = np.zeros(program.nvar + 1)

@@ -182,8 +182,12 @@ def max_alpha(test, hi, tol, *, lo=0.0, margin=DEFAULT_MARGIN, probe=True, lam=N
                 if lo < est < hi:
                     x = est
         if x is None:
-            # the feasible side's model overshoots: the infeasible side's step, or halve
+            # the feasible side's model overshoots: the infeasible side's step, where it
+            # lands in the bracket's upper half (a margin flat beyond the boundary, as
+            # an SDP's often is, gives a long step that says little), or halve
             x = back_step()
+            if x is not None and hi - x > 0.5 * (hi - lo):
+                x = None
         if x is None:
             x = 0.5 * (lo + hi)
         x = min(max(x, lo + 0.45 * tol), hi - 0.45 * tol)
