@@ -1,6 +1,7 @@
 """The affine conic programme assembled once (sdconsensus.engine.program): non-affine blocks
-refused, the compiled value map equal to a direct assembly for every family, and the
-margin's slope from the duals equal to finite differences."""
+refused, exclusive parameters compiled as the generic way does, the compiled value map
+equal to a direct assembly for every family, and the margin's slope from the duals equal
+to finite differences."""
 
 import numpy as np
 import pytest
@@ -22,6 +23,44 @@ def test_non_affine_blocks_are_refused():
     A = np.array([[0.0, 1.0], [-1.0, -1.0]])
     with pytest.raises(ValueError, match="not affine"):
         _toy(lambda V, p: [V["P"], -(A.T @ V["P"] + V["P"] @ A) - p[0] ** 2 * V["P"]])
+
+
+def _weighted(V, p):
+    """Three blocks, the last two weighted by their own parameter (p[1], p[2]), one of
+    them also by the shared p[0]."""
+    P = V["P"]
+    return [P, p[1] * P - np.eye(2) * P[..., :1, :1], (p[2] + 3 * p[0]) * P + P]
+
+
+def test_exclusive_parameters_compile_to_the_same_blocks():
+    """Declaring the grid weights exclusive gives the coefficients of the generic
+    compilation (one evaluation per parameter), and a wrong declaration is refused."""
+    lay = engine.Layout([("P", "sym", 2)])
+    norm = lambda V: np.trace(V["P"], axis1=-2, axis2=-1)  # noqa: E731
+    generic = engine.AffineConicProgram(lay, _weighted, 3, norm)
+    fast = engine.AffineConicProgram(lay, _weighted, 3, norm, exclusive=[1, 2])
+    for g, f in zip(generic.blocks, fast.blocks, strict=True):
+        np.testing.assert_array_equal(g["C0"], f["C0"])
+        assert sorted(g["Cp"]) == sorted(f["Cp"])
+        for i in g["Cp"]:
+            np.testing.assert_allclose(f["Cp"][i], g["Cp"][i], atol=1e-15)
+    with pytest.raises(ValueError, match="exclusive|not affine"):
+        engine.AffineConicProgram(lay, lambda V, p: [(p[1] + p[2]) * V["P"]], 3, norm,
+                                  exclusive=[1, 2])
+    # the lifted family declares its grid weights: its blocks are those of the generic way
+    A, B = system_matrices(1.0, 2.0, "full")
+    lifted = families.make("lifted", A, B, 1.0).program
+    again = engine.AffineConicProgram(lifted.layout, lifted_blocks(A, B), lifted.n_params,
+                                      norm)
+    for g, f in zip(again.blocks, lifted.blocks, strict=True):
+        assert sorted(g["Cp"]) == sorted(f["Cp"])
+        for i in g["Cp"]:
+            np.testing.assert_allclose(f["Cp"][i], g["Cp"][i], atol=1e-13)
+
+
+def lifted_blocks(A, B):
+    fam = families.make("lifted", A, B, 1.0)
+    return lambda V, p: fam.program_blocks(V["P"], p)
 
 
 @pytest.mark.parametrize("method", families.METHODS)

@@ -131,7 +131,8 @@ class _BestOf:
 
     Presents the ``max_alpha(c, tol, alpha_max)`` interface that
     :func:`mode_tables.network_max_alpha` calls; a method that reaches ``alpha_max`` (the
-    network value so far) ends the mode's search.
+    network value so far) ends the mode's search, and each further method searches only
+    above the best rate so far (a method that cannot beat it costs one or two solves).
     """
 
     def __init__(self, fams):
@@ -140,7 +141,8 @@ class _BestOf:
     def max_alpha(self, c, tol=CertificationSettings.tol, alpha_max=None):
         best, best_method, solves, failures = None, None, 0, 0
         for name, fam in self.fams.items():
-            res = fam.max_alpha(c, tol=tol, alpha_max=alpha_max)
+            res = fam.max_alpha(c, tol=tol, alpha_max=alpha_max,
+                                alpha_min=0.0 if best is None else best.alpha)
             solves += res.n_solves
             failures += res.solver_failures
             if res.alpha is not None and (best is None or res.alpha > best.alpha):

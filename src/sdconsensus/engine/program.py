@@ -51,6 +51,10 @@ class AffineConicProgram:
         "Cp": {i: (rows, nvar + 1)}}`` with rows in Clarabel's triangular order for a
         PSD block (last column the part that multiplies no variable); for a family
         whose data are known in closed form, this skips evaluating ``blocks``.
+    exclusive : sequence of int, optional
+        Parameters no two of which enter the same block (a grid point's own weight):
+        their coefficients come from two evaluations of ``blocks`` in all, not one each.
+        The check at assembly refuses a wrong declaration.
     backend : {"clarabel", "cvxpy"}
     solver : str
         cvxpy solver of the ``cvxpy`` backend.
@@ -63,7 +67,7 @@ class AffineConicProgram:
 
     def __init__(self, layout, blocks=None, n_params=0, normalisation=None, scales=None,
                  backend="clarabel", solver="CLARABEL", fallback=DEFAULT_FALLBACK, tol=1e-7,
-                 affine=None):
+                 affine=None, exclusive=()):
         if backend not in CertificationSettings.BACKENDS:
             raise ValueError(f"backend must be 'clarabel' or 'cvxpy', got {backend!r}")
         self.layout = layout
@@ -74,7 +78,8 @@ class AffineConicProgram:
         self.tol = tol
         nvar = self.nvar = layout.size
         basis = layout.unpack(np.vstack([np.zeros(nvar), np.eye(nvar)]))
-        self.blocks = affine if affine is not None else self._from_callable(blocks, basis)
+        self.blocks = (affine if affine is not None
+                       else self._from_callable(blocks, basis, exclusive))
         n = len(self.blocks)
         if scales is None:
             scales = [1.0] * n
@@ -96,8 +101,10 @@ class AffineConicProgram:
         self._solvers = {}
         self._cvx = {}
 
-    def _from_callable(self, blocks, basis):
-        """Coefficients of each block from evaluations at p = 0 and the unit vectors."""
+    def _from_callable(self, blocks, basis, exclusive=()):
+        """Coefficients of each block from evaluations at p = 0 and the unit vectors;
+        the ``exclusive`` parameters all at once, at weights 1 and then ``2 + i`` (the
+        ratio of a block's two changes names its parameter ``i``)."""
 
         def rows(p):
             out = []
@@ -115,11 +122,28 @@ class AffineConicProgram:
 
         base = rows(np.zeros(self.n_params))
         out = [{"kind": k, "size": s, "C0": C, "Cp": {}} for k, s, C in base]
+        exclusive = sorted({int(i) for i in exclusive})
         for i, e in enumerate(np.eye(self.n_params)):
+            if i in exclusive:
+                continue
             for blk, (_, _, C) in zip(out, rows(e), strict=True):
                 D = C - blk["C0"]
                 if np.any(D):
                     blk["Cp"][i] = D
+        if exclusive:
+            ones, tags = np.zeros(self.n_params), np.zeros(self.n_params)
+            ones[exclusive] = 1.0
+            tags[exclusive] = 2.0 + np.asarray(exclusive, float)
+            for blk, (_, _, C1), (_, _, C2) in zip(out, rows(ones), rows(tags), strict=True):
+                D = C1 - blk["C0"]
+                if not np.any(D):
+                    continue
+                k = np.unravel_index(np.argmax(np.abs(D)), D.shape)
+                i = int(round((C2 - blk["C0"])[k] / D[k])) - 2
+                if i not in exclusive:
+                    raise ValueError("exclusive: a block depends on several of these "
+                                     "parameters, or on none of them")
+                blk["Cp"][i] = blk["Cp"].get(i, 0) + D
         return out
 
     def _check_affine(self, blocks):

@@ -42,6 +42,9 @@ from sdconsensus.settings import CertificationSettings
 DEFAULT_CELLS = CertificationSettings.cells
 #: relative inflation of every computed norm, for round-off (see docs/lifted.md)
 ROUNDOFF = 1e-12
+#: the largest rate (1/s) a verification cell is held to: far above any rate of a mode
+#: (a cell's own bracket starts at −ln N/(h_c − w/2), which near h = 0 is huge)
+RATE_CAP = 1e3
 
 
 def search_grid(tau_bar, n=DEFAULT_CELLS):
@@ -92,7 +95,18 @@ def _cell_maps(A, Bd, centre):
 
 
 def _norms(M):
-    return np.linalg.norm(M, ord=2, axis=(-2, -1))
+    """Spectral norms of a stack of matrices, shape ``M.shape[:-2]``.
+
+    For 2 × 2 matrices ``[[a, b], [c, d]]`` in closed form,
+    ``σ₁ = (|(a + d, b − c)| + |(a − d, b + c)|)/2``: a sum of two non-negative terms, each
+    within a few ulps, so within the relative :data:`ROUNDOFF` every norm is inflated by
+    (the singular value decomposition it replaces was most of a verification's time).
+    """
+    M = np.asarray(M, float)
+    if M.shape[-2:] != (2, 2):
+        return np.linalg.norm(M, ord=2, axis=(-2, -1))
+    a, b, c, d = M[..., 0, 0], M[..., 0, 1], M[..., 1, 0], M[..., 1, 1]
+    return 0.5 * (np.hypot(a + d, b - c) + np.hypot(a - d, b + c))
 
 
 def _cell_rate(N_minus, N_plus, centre, half):
@@ -109,6 +123,8 @@ def _cell_rate(N_minus, N_plus, centre, half):
     lo = np.zeros(nm.shape)
     # (1 ± αw/2) ≤ e^{±αw/2}: the root lies below −ln N / (h_c − w/2) for both ends
     hi = -np.log(np.maximum(nm, npl)) / np.maximum(c - w, 1e-300) + 1.0
+    # and no rate above RATE_CAP is ever needed (a cell held to it proves less, soundly)
+    hi = np.minimum(hi, RATE_CAP)
 
     def good(a):
         minus = -a * c + np.log1p(a * w) - np.log(nm) >= 0
@@ -117,7 +133,9 @@ def _cell_rate(N_minus, N_plus, centre, half):
                         - np.log(npl), -np.inf) >= 0
         return minus & plus
 
-    for _ in range(60):
+    # 40 halvings leave the bracket below RATE_CAP·2⁻⁴⁰ ≈ 1e-9 (1/s); lo holds throughout,
+    # so stopping there gives away at most that much
+    for _ in range(40):
         mid = 0.5 * (lo + hi)
         g = good(mid)
         lo = np.where(g, mid, lo)
@@ -307,7 +325,8 @@ class LiftedFamily(ConicFamily):
         self.program = AffineConicProgram(self.layout, blocks, 3 + self.h.size,
                                           lambda V: np.trace(V["P"], axis1=-2, axis2=-1),
                                           scales=self.scales, backend=backend, solver=solver,
-                                          fallback=fallback)
+                                          fallback=fallback,
+                                          exclusive=range(3, 3 + self.h.size))
 
     def points(self, lam, alpha):
         if not alpha >= 0:
