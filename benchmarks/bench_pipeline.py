@@ -6,11 +6,13 @@ Copies the workflow (Snakefile, workflow/, scripts/, paper/, config.yaml, tests/
 into a temporary directory, runs ``snakemake -c<cores>`` there from clean and reports:
 the wall time, the machine (cores, memory, CPU model, load before the run), the jobs per
 rule and each rule's summed job time (from Snakemake's own start and end stamps in
-``.snakemake/metadata``, so a job's interpreter start is included).  Then, on the finished
-run, it dry-runs a few edits of ``config.yaml`` and counts the jobs each would rerun, by
-rule.  Nothing in the checkout is touched.  ``--no-run`` skips the timed run (the dry runs
-then count from nothing done, which is not what an edit reruns; use it only to try the
-script).  The numbers the README quotes come from this command.
+``.snakemake/metadata``, so a job's interpreter start is included), and the wall time in
+modes of the naive yardstick of ``bench_certify.py``, timed before and after the run (the
+machine's speed drifts by up to a factor of two).  Then, on the finished run, it dry-runs
+a few edits of ``config.yaml`` and counts the jobs each would rerun, by rule.  Nothing in
+the checkout is touched.  ``--no-run`` skips the timed run (the dry runs then count from
+nothing done, which is not what an edit reruns; use it only to try the script).  The
+numbers the README quotes come from this command.
 """
 
 from __future__ import annotations
@@ -119,6 +121,28 @@ def rerun_counts(cwd) -> dict:
     return counts
 
 
+def naive_yardstick(repeat=2) -> float:
+    """Seconds a mode of the naive yardstick takes now (:func:`bench_certify.naive_derived`,
+    the paper's λ₂ and λ₆ of the full protocol, median of ``repeat`` runs each): the
+    pipeline's wall time in these units carries over between machines and hours."""
+    import statistics
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from bench_certify import naive_derived
+
+    from sdconsensus.graphs import from_spec, spectrum
+    from sdconsensus.modes import system_matrices
+
+    A, B = system_matrices(1.0, 2.0, "full")
+    times = []
+    for _ in range(repeat):
+        for lam in spectrum(from_spec("paper").adjacency).eigenvalues[[1, -1]]:
+            t0 = time.perf_counter()
+            naive_derived(A, B, 1.0, lam)
+            times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cores", type=int, default=2)
@@ -129,10 +153,14 @@ def main():
     with tempfile.TemporaryDirectory(prefix="sdconsensus-bench-") as tmp:
         copy_workflow(pathlib.Path(tmp))
         if not args.no_run:
+            before = naive_yardstick()
             print(f"running the pipeline with -c{args.cores} in {tmp} ...", file=sys.stderr)
             start = time.perf_counter()
             snakemake(tmp, f"-c{args.cores}", "--quiet", "rules")
             report["wall_s"] = round(time.perf_counter() - start, 1)
+            # the yardstick before and after the run: the machine's speed drifts
+            report["naive_s_per_mode"] = round(0.5 * (before + naive_yardstick()), 3)
+            report["wall_naive_modes"] = round(report["wall_s"] / report["naive_s_per_mode"], 1)
             report["rules"] = rule_times(tmp)
             report["jobs"] = sum(n for n, _ in report["rules"].values())
             report["job_seconds"] = round(sum(t for _, t in report["rules"].values()), 1)
@@ -146,6 +174,8 @@ def main():
     if "wall_s" in report:
         print(f"pipeline from clean, -c{args.cores}: {report['wall_s']} s wall, "
               f"{report['jobs']} jobs, {report['job_seconds']} s of job time")
+        print(f"naive yardstick (benchmarks/bench_certify.py) {report['naive_s_per_mode']} s a "
+              f"mode: the wall time is {report['wall_naive_modes']} naive modes")
         print(f"{'rule':32s} {'jobs':>5s} {'job s':>8s}")
         for rule, (n, t) in report["rules"].items():
             print(f"{rule:32s} {n:5d} {t:8.1f}")

@@ -32,17 +32,23 @@ def test_figure_kinds():
 
 
 def test_run_chunk_matches_direct_certification():
-    chunk = sweeps.chunks("s", sweeps.resolve({"kd": [1.5, 2.0]}, DEFAULTS))
+    """Every method of a chunk certifies as the family does mode by mode; the
+    configuration's bound is computed once and shared by its methods' rows."""
+    chunk = sweeps.chunks("s", sweeps.resolve({"kd": [1.5, 2.0], "methods": ["derived",
+                                                                           "lifted"]},
+                                              DEFAULTS))
     name = next(n for n in chunk if "__full__" in n)
     rows = sweeps.run_chunk(chunk[name])
-    assert [r["kd"] for r in rows] == [1.5, 2.0]
+    assert [(r["kd"], r["method"]) for r in rows] == [(1.5, "derived"), (1.5, "lifted"),
+                                                      (2.0, "derived"), (2.0, "lifted")]
     lams = graphs.spectrum(graphs.from_spec("paper").adjacency).eigenvalues[1:]
     for r in rows:
         A, B = system_matrices(1.0, r["kd"], "full")
-        cert = families.make("derived", A, B, 1.0)
+        cert = families.make(r["method"], A, B, 1.0)
         direct = min(cert.max_alpha(lam).alpha for lam in lams)
         assert r["alpha"] == pytest.approx(direct, abs=2e-4)
         assert r["consistent"] and r["valid"] and r["certified_by"] == "modes" and r["modes"] == 5
+    assert rows[0]["upper_bound"] == rows[1]["upper_bound"] > rows[1]["alpha"]
 
 
 def test_the_sweep_bound_is_the_sequence_search_over_the_modes():
@@ -52,7 +58,7 @@ def test_the_sweep_bound_is_the_sequence_search_over_the_modes():
     from sdconsensus.analysis import bounds
     from sdconsensus.modes import distinct_modes, mode_parameter
 
-    chunk = {"sweep": "s", "graph": "paper", "variant": "full", "method": "derived",
+    chunk = {"sweep": "s", "graph": "paper", "variant": "full", "methods": ["derived"],
              "tau_bar": 1.0, "kp": 1.0, "kd": [2.0]}
     row = sweeps.run_chunk(chunk)[0]
     lams, _ = distinct_modes(graphs.spectrum(graphs.from_spec("paper").adjacency).eigenvalues)
@@ -75,7 +81,7 @@ def test_large_graph_uses_the_spectrum_enclosure():
     assert n == 200 and interval is not None
     ev = graphs.spectrum(graphs.from_spec(spec).adjacency).eigenvalues[1:]
     assert interval[0] <= ev.min() + 1e-9 and ev.max() <= interval[1] + 1e-9
-    chunk = {"sweep": "s", "graph": spec, "variant": "full", "method": "derived",
+    chunk = {"sweep": "s", "graph": spec, "variant": "full", "methods": ["derived"],
              "tau_bar": 1.0, "kp": 1.0, "kd": [2.0]}
     row = sweeps.run_chunk(chunk)[0]
     assert row["certified_by"] == "interval" and row["alpha"] > 0.1 and row["consistent"]
@@ -95,7 +101,7 @@ def test_close_values_get_their_own_chunks():
     assert len(ch) == len(taus)
     assert sorted(c["tau_bar"] for c in ch.values()) == sorted(taus)
     assert all(re.fullmatch(r"[A-Za-z0-9_.-]+", name) for name in ch)
-    assert "paper__full__derived__tau1__kp1" in ch  # integers keep short names
+    assert "paper__full__tau1__kp1" in ch  # integers keep short names
 
 
 def test_aggregate_sorts_the_chunks_and_the_summary_counts_them():
@@ -139,7 +145,7 @@ def test_each_configuration_gets_one_bracket_over_its_methods():
 
 
 def test_refinement_groups_and_the_refined_brackets_in_the_table():
-    """A group is a chunk without its method; the aggregate takes a group's refined
+    """A group is one chunk, with every method; the aggregate takes a group's refined
     bracket by the configuration's exact values (a k_p of twelve digits included) and
     leaves the cheap one, marked ``no``, where no refined bracket is given."""
     import pandas as pd
@@ -150,9 +156,9 @@ def test_refinement_groups_and_the_refined_brackets_in_the_table():
                          "variants": ["full"], "methods": ["derived"]})
     chunks = sweeps.chunks("s", sw)
     groups = sweeps.groups(chunks)
-    assert len(chunks) == 4 and len(groups) == 2
-    assert all(len(v) == 2 and {chunks[c]["method"] for c in v} == {"derived", "lifted"}
-               for v in groups.values())
+    assert len(chunks) == 2 and len(groups) == 2
+    assert all(v == [g] and chunks[g]["methods"] == ["derived", "lifted"]
+               for g, v in groups.items())
 
     def row(method, kp, alpha):
         return dict({c: None for c in sweeps.COLUMNS}, sweep="s", graph="paper",

@@ -16,9 +16,9 @@ CERT = CertificationSettings(tol=1e-3)
 def test_chunks_aggregate_and_figure(tmp_path, capsys, saved):
     chunk_paths = []
     for tau in (0.5, 1.0):
-        values = {"sweep": "s", "graph": "paper", "variant": "full", "method": "derived",
+        values = {"sweep": "s", "graph": "paper", "variant": "full", "methods": ["derived"],
                   "tau_bar": tau, "kp": 1.0, "kd": [2.0]}
-        name = sweeps.chunk_name("paper", "full", "derived", tau, 1.0)
+        name = sweeps.chunk_name("paper", "full", tau, 1.0)
         chunk_paths.append(str(tmp_path / f"{name}.csv"))
         sweep_jobs.sweep_chunk(table=chunk_paths[-1], values=values, certification=CERT,
                                search=SearchSettings(n_grid=50, search_length=2,

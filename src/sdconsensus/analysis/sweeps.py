@@ -1,9 +1,10 @@
 """Parameter sweeps: named products of graphs × gains × τ̄ × variants × methods.
 
-A sweep is split into *chunks*, one per (graph, variant, method, τ̄, k_p) with all of
-its k_d values, each a separate pipeline job.  A chunk's name is built from its own
-values, so adding a τ̄ (or k_p, graph, …) to a sweep adds chunks without renaming
-the others: only the new chunks and the aggregation rerun.
+A sweep is split into *chunks*, one per (graph, variant, τ̄, k_p) with all of its k_d
+values and methods, each a separate pipeline job: a configuration's upper bound is
+computed once for all its methods.  A chunk's name is built from its own values, so
+adding a τ̄ (or k_p, graph, …) to a sweep adds chunks without renaming the others: only
+the new chunks and the aggregation rerun (adding a method reruns every chunk).
 """
 
 from __future__ import annotations
@@ -59,9 +60,10 @@ def _num(x) -> str:
     return text.replace(".", "p").replace("-", "m").replace("+", "")
 
 
-def chunk_name(graph, variant, method, tau_bar, kp) -> str:
-    """File-system-safe name of one chunk, built from its own values (one-to-one)."""
-    return f"{graphs.slug(graph)}__{variant}__{method}__tau{_num(tau_bar)}__kp{_num(kp)}"
+def chunk_name(graph, variant, tau_bar, kp) -> str:
+    """File-system-safe name of one chunk, built from its own values (one-to-one); the
+    chunk is also its configurations' refinement group (:func:`group_name`)."""
+    return f"{graphs.slug(graph)}__{variant}__tau{_num(tau_bar)}__kp{_num(kp)}"
 
 
 def resolve(sweep: dict, defaults: dict) -> dict:
@@ -80,11 +82,12 @@ def resolve(sweep: dict, defaults: dict) -> dict:
 def chunks(name: str, sweep: dict) -> dict:
     """``{chunk name: chunk parameters}`` of one (resolved) sweep, in a stable order."""
     out = {}
-    for g, v, m, tau, kp in itertools.product(sweep["graphs"], sweep["variants"],
-                                              sweep["methods"], sweep["tau_bar"], sweep["kp"]):
-        key = chunk_name(g, v, m, tau, kp)
-        chunk = {"sweep": name, "graph": g, "variant": v, "method": m, "tau_bar": float(tau),
-                 "kp": float(kp), "kd": [float(x) for x in sweep["kd"]]}
+    methods = list(dict.fromkeys(sweep["methods"]))
+    for g, v, tau, kp in itertools.product(sweep["graphs"], sweep["variants"],
+                                           sweep["tau_bar"], sweep["kp"]):
+        key = chunk_name(g, v, tau, kp)
+        chunk = {"sweep": name, "graph": g, "variant": v, "methods": methods,
+                 "tau_bar": float(tau), "kp": float(kp), "kd": [float(x) for x in sweep["kd"]]}
         if key in out and out[key] != chunk:
             old = out[key]
             raise ValueError(f"sweep {name!r}: (graph {old['graph']!r}, tau_bar "
@@ -96,13 +99,13 @@ def chunks(name: str, sweep: dict) -> dict:
 
 
 def group_name(graph, variant, tau_bar, kp) -> str:
-    """Name of one refinement group: a chunk's name without its method (one-to-one)."""
-    return f"{graphs.slug(graph)}__{variant}__tau{_num(tau_bar)}__kp{_num(kp)}"
+    """Name of one refinement group: that of its chunk (one-to-one)."""
+    return chunk_name(graph, variant, tau_bar, kp)
 
 
 def groups(sweep_chunks: dict) -> dict:
-    """``{group name: [chunk names]}``: the chunks (one per method) whose configurations
-    share brackets, refined together by :func:`refine_group`."""
+    """``{group name: [chunk names]}``: the chunks whose configurations share brackets,
+    refined together by :func:`refine_group` (one chunk each: it holds every method)."""
     out = {}
     for key, c in sweep_chunks.items():
         out.setdefault(group_name(c["graph"], c["variant"], c["tau_bar"], c["kp"]),
@@ -148,7 +151,8 @@ def graph_modes(spec):
 def run_chunk(chunk: dict, certification: CertificationSettings | None = None,
               search: SearchSettings | None = None, bracket: BracketSettings | None = None,
               progress=None):
-    """Certify every k_d of one chunk; one row per configuration (see :data:`COLUMNS`).
+    """Certify every k_d of one chunk with each of its methods; one row per configuration
+    and method (see :data:`COLUMNS`), the configuration's bound computed once.
 
     ``certification`` (default ``CertificationSettings()``) is how each configuration is
     certified; its ``upper_bound`` is the smallest over the modes of the sequence search
@@ -163,7 +167,7 @@ def run_chunk(chunk: dict, certification: CertificationSettings | None = None,
     soundness_tol = (BracketSettings() if bracket is None else bracket).soundness_tol
     tol, h_min = c.tol, c.h_min
 
-    spec, variant, method = chunk["graph"], chunk["variant"], chunk["method"]
+    spec, variant = chunk["graph"], chunk["variant"]
     tau, kp = chunk["tau_bar"], chunk["kp"]
     n, lams, interval = graph_modes(spec)
     rows = []
@@ -172,36 +176,39 @@ def run_chunk(chunk: dict, certification: CertificationSettings | None = None,
         A, B = system_matrices(kp, kd, variant)
         cs = mode_parameter(variant, lams)
         ub = [_bounds.mode_upper_bound(A, f * B, tau, search)["upper_bound"] for f in cs]
-        failures = 0
-        if interval is not None and families.supports_vertices(method):
-            res = max_alpha_interval(A, B, tau, *interval, method=method, certification=c,
-                                     variant=variant)
-            alpha, binding, by = res.alpha, None, "interval"
-            failures = res.solver_failures
-        elif interval is not None:
-            alpha, binding, by = None, None, f"skipped: {method} needs every mode"
-        else:
-            fam = families.make(method, A, B, tau, c)
-
-            def counted(res):
-                nonlocal failures
-                failures += res.solver_failures
-
-            alpha, binding = certify.network_max_alpha(fam, lams, ub, tol, on_mode=counted,
-                                                       factors=cs)
-            by = "modes"
         bound = float(min(ub))
-        rows.append({"sweep": chunk["sweep"], "graph": spec, "family": graphs.family(spec),
-                     "n": n, "kp": kp, "kd": float(kd), "tau_bar": tau, "h_min": float(h_min),
-                     "variant": variant, "method": method, "alpha": alpha,
-                     "binding_lambda": binding, "upper_bound": bound,
-                     "valid": families.is_valid(method),
-                     "consistent": certify.is_consistent(alpha, bound, soundness_tol),
-                     "modes": int(lams.size) if interval is None else None,
-                     "certified_by": by, "solver_failures": failures})
+        done = []
+        for method in chunk["methods"]:
+            failures = 0
+            if interval is not None and families.supports_vertices(method):
+                res = max_alpha_interval(A, B, tau, *interval, method=method, certification=c,
+                                         variant=variant)
+                alpha, binding, by = res.alpha, None, "interval"
+                failures = res.solver_failures
+            elif interval is not None:
+                alpha, binding, by = None, None, f"skipped: {method} needs every mode"
+            else:
+                fam = families.make(method, A, B, tau, c)
+
+                def counted(res):
+                    nonlocal failures
+                    failures += res.solver_failures
+
+                alpha, binding = certify.network_max_alpha(fam, lams, ub, tol, on_mode=counted,
+                                                           factors=cs)
+                by = "modes"
+            rows.append({"sweep": chunk["sweep"], "graph": spec,
+                         "family": graphs.family(spec), "n": n, "kp": kp, "kd": float(kd),
+                         "tau_bar": tau, "h_min": float(h_min), "variant": variant,
+                         "method": method, "alpha": alpha, "binding_lambda": binding,
+                         "upper_bound": bound, "valid": families.is_valid(method),
+                         "consistent": certify.is_consistent(alpha, bound, soundness_tol),
+                         "modes": int(lams.size) if interval is None else None,
+                         "certified_by": by, "solver_failures": failures})
+            done.append(f"{method} {alpha}")
         if progress:
-            progress(f"kd {i}/{len(chunk['kd'])} = {kd:g}: alpha = {alpha}, bound = "
-                     f"{bound:.6g} ({by}, {time.perf_counter() - start:.2f} s)")
+            progress(f"kd {i}/{len(chunk['kd'])} = {kd:g}: alpha = {', '.join(done)}, bound "
+                     f"= {bound:.6g} ({by}, {time.perf_counter() - start:.2f} s)")
     return rows
 
 

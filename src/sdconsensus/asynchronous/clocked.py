@@ -45,6 +45,12 @@ from sdconsensus.engine import (
     search_from_guess,
 )
 
+#: Clarabel's options here: the engine's, with gap and feasibility tolerances of 1e-9.
+#: The margins of this programme are small (the clock terms are of order h_min²) and at
+#: Clarabel's default 1e-8 its margin came out 20 times too small (1.5e-7 against 2.9e-6
+#: at h_min = 0.05, α = 0.0225 on the paper's example), below the 1e-7 that counts: that
+#: search took 8 solves to reach 90 % of the slowest schedule, with 1e-9 two to reach 96 %
+SOLVER_OPTIONS = dict(CLARABEL_OPTIONS, tol_gap_abs=1e-9, tol_gap_rel=1e-9, tol_feas=1e-9)
 #: polynomial degrees of the clock dependence the search accepts
 DEGREES = (2, 4, 6)
 #: the search's bracket starts at this fraction of its cap (the slowest schedule's rate;
@@ -463,7 +469,7 @@ class ClockedLKF:
             with warnings.catch_warnings():
                 # "solution may be inaccurate": the status says so, and the re-check decides
                 warnings.simplefilter("ignore", UserWarning)
-                self.problem.solve(solver="CLARABEL", **CLARABEL_OPTIONS)
+                self.problem.solve(solver="CLARABEL", **SOLVER_OPTIONS)
         except cp.error.SolverError:
             return Test(None, None, True)
         t = self.t.value
