@@ -181,8 +181,8 @@ def solve_clarabel(program, points, equilibrate, solvers):
         st.presolve_enable = False
         st.input_sparse_dropzeros = False
         st.chordal_decomposition_enable = False
-        for key, value in CLARABEL_OPTIONS.items():
-            setattr(st, key, value)
+        for option, value in CLARABEL_OPTIONS.items():
+            setattr(st, option, value)
         st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = program.tol
         st.equilibrate_enable = equilibrate
         q = np.zeros(program.nvar + 1)
