@@ -113,16 +113,15 @@ def test_path_certificate_reaches_the_slowest_schedule(path_certificate):
 
 
 def test_the_margins_slope_from_the_duals_matches_a_difference(path_certificate):
-    """dt*/dα from the duals (the search's Newton steps) against a central difference of
-    the margin over ±5e-3.  The margin of this SDP is not smooth everywhere (at 0.05 the
-    duals' slope is −0.057, the one-sided difference over 1e-4 −0.056, the central one
-    −0.045), so only the sign and the size are held; beyond the boundary the margin is
-    flat near zero, and so is its slope."""
+    """dt*/dα from the duals (the search's Newton steps; an equality's dual enters with
+    cvxpy's opposite sign) against a central difference of the margin over ±5e-3 (the
+    solver's margins are good to about 1e-6); beyond the boundary the margin is flat near
+    zero, and so is its slope."""
     lkf, bound, _ = path_certificate
     for alpha in (0.05, 0.07):
         r = lkf.test(alpha)
         diff = (lkf.test(alpha + 5e-3).margin - lkf.test(alpha - 5e-3).margin) / 1e-2
-        assert r.slope < 0 and 0.5 <= r.slope / diff <= 2.0
+        assert r.slope < 0 and r.slope == pytest.approx(diff, rel=0.05)
     beyond = lkf.test(1.05 * bound["rate"])
     assert beyond.certificate is None and abs(beyond.slope) < 1e-3
 

@@ -119,3 +119,27 @@ def test_a_full_cache_is_emptied_not_grown(monkeypatch):
     enclosures.drift_enclosures(A, [0.1, 0.2, 0.3, 0.4])
     enclosures.drift_enclosures(A, [0.5, 0.6])
     assert len(enclosures._CACHE) == 2
+
+
+def test_a_full_cache_serves_a_call_that_mixes_kept_and_new_nodes(monkeypatch):
+    """Emptied when full, the cache is refilled with every node the call asks for (the
+    subdivision asks for new midpoints beside kept ends)."""
+    monkeypatch.setattr(enclosures, "_CACHE", {})
+    monkeypatch.setattr(enclosures, "CACHE_SIZE", 4)
+    A, _ = system_matrices(1.0, 2.0, "full")
+    enclosures.drift_enclosures(A, [0.1, 0.2, 0.3])
+    E, Er, G, Gr = enclosures.drift_enclosures(A, [0.1, 0.4, 0.5])
+    monkeypatch.setattr(enclosures, "_CACHE", {})
+    fresh = enclosures.drift_enclosures(A, [0.1, 0.4, 0.5])
+    np.testing.assert_array_equal(E, fresh[0])
+    np.testing.assert_array_equal(Gr, fresh[3])
+
+
+def test_tiny_maps_keep_upper_bounds():
+    """A fast-decaying drift: Φ(0.5) = e^{−500}I ≈ 7e-218, whose squares underflow; the
+    norm bounds stay above the true norms (the squares are taken after scaling)."""
+    A = -1000.0 * np.eye(2)
+    enc = enclosures.map_enclosures(A, np.zeros((2, 2)), [0.5])
+    true = np.exp(-500.0)
+    assert enc["phi"][0] >= true and enc["phi"][0] <= 2 * true
+    assert enc["d1"][0] >= 1000 * true and enc["err"][0] > 0

@@ -420,19 +420,25 @@ class ClockedLKF:
     def _slope(self, alpha):
         """``dt*/dα`` at the solution just found: by the envelope theorem, the sum over the
         constraints ``g_c(x, α) ⪰ 0`` (or ``= 0``) of ``⟨Y_c, ∂g_c/∂α⟩``, ``Y_c`` their duals
-        (cvxpy's sign for a maximisation); each ``g_c`` is affine in α, so ``∂g_c/∂α`` is
+        (with cvxpy's signs for a maximisation); each ``g_c`` is affine in α, so ``∂g_c/∂α`` is
         ``g_c(x, α + 1) − g_c(x, α)`` at the solution's ``x``.  None where a dual is missing."""
+        import cvxpy as cp
+
         duals = [c.dual_value for c in self._with_alpha]
         if any(d is None for d in duals):
             return None
+        # cvxpy's duals of a maximisation: ⟨Y, ∂g⟩ for a PSD constraint, −⟨ν, ∂g⟩ for
+        # an equality (a finite difference of the margin agrees only so)
+        signs = [-1.0 if isinstance(c, cp.constraints.Equality) else 1.0
+                 for c in self._with_alpha]
         now = [np.asarray(c.expr.value, float) for c in self._with_alpha]
         self.alpha.value = float(alpha) + 1.0
         try:
             later = [np.asarray(c.expr.value, float) for c in self._with_alpha]
         finally:
             self.alpha.value = float(alpha)
-        slope = sum(float(np.sum(np.asarray(d, float) * (b - a)))
-                    for d, a, b in zip(duals, now, later, strict=True))
+        slope = sum(sg * float(np.sum(np.asarray(d, float) * (b - a)))
+                    for sg, d, a, b in zip(signs, duals, now, later, strict=True))
         return slope if np.isfinite(slope) else None
 
     def _certificate(self, alpha, t):

@@ -59,7 +59,9 @@ def drift_enclosures(A, hs):
     missing = sorted({h for h in hs if (key, h) not in _CACHE})
     if missing:
         if len(_CACHE) + len(missing) > CACHE_SIZE:
+            # emptied, the cache must then hold every h asked for, not only the new ones
             _CACHE.clear()
+            missing = sorted(set(hs))
         for h, entry in zip(missing, _exponentials(A, missing), strict=True):
             _CACHE[key, h] = entry
     if not hs:
@@ -110,10 +112,18 @@ def interval_sum(X, Xr, Y, Yr):
     return Z, (Xr + Yr + _U * np.abs(Z)) * _GROW + _TINY
 
 
+def _frobenius(M):
+    """Frobenius norms of a stack of non-negative matrices, scaled by their largest entry
+    first so that the squares neither underflow nor overflow."""
+    top = M.max(axis=(-2, -1))
+    safe = np.where(top > 0, top, 1.0)
+    return top * np.sqrt(((M / safe[..., None, None]) ** 2).sum(axis=(-2, -1)))
+
+
 def norm_bound(X, Xr):
     """Upper bounds on the spectral norms of ``[X ± X_r]`` (its Frobenius norm), per
     leading index: shape ``X.shape[:-2]``."""
-    return np.sqrt(((np.abs(X) + Xr) ** 2).sum(axis=(-2, -1))) * (1 + 8 * _U) * _GROW
+    return _frobenius(np.abs(X) + Xr) * (1 + 8 * _U) * _GROW + _TINY
 
 
 def map_enclosures(A, Bd, hs):
@@ -145,6 +155,6 @@ def map_enclosures(A, Bd, hs):
     D1, D1r = interval_product(E, Er, Acl, Aclr)
     D2, D2r = interval_product(A, zero, D1, D1r)
     Xi, Xir = interval_product(G, Gr, Acl, Aclr)
-    err = np.sqrt((rad ** 2).sum(axis=(-2, -1))) * (1 + 8 * _U) * _GROW
+    err = _frobenius(rad) * (1 + 8 * _U) * _GROW + _TINY
     return dict(mid=mid, rad=rad, err=err, phi=norm_bound(mid, rad), xi=norm_bound(Xi, Xir),
                 d1=norm_bound(D1, D1r), d2=norm_bound(D2, D2r))

@@ -332,7 +332,9 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
         # a shorter strip is h_s halved until it fits, so that the nodes below (and, by
         # the halving splits, inside) the cells are shared by every candidate and mode
         # of these matrices (their enclosures are cached, enclosures.drift_enclosures)
-        halvings = 0 if fit >= h_s else min(1060, math.ceil(math.log2(h_s / fit)))
+        ratio = h_s / fit  # inf for a subnormal fit
+        halvings = 0 if fit >= h_s else (1060 if not math.isfinite(ratio)
+                                          else min(1060, math.ceil(math.log2(ratio))))
         while halvings and h_s * 2.0 ** -halvings > fit:
             halvings += 1
         if h_s * 2.0 ** -halvings == 0:
