@@ -30,6 +30,7 @@ The argument is in ``docs/asynchronous.md`` §3b.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
 from scipy.linalg import orth
@@ -49,7 +50,8 @@ from sdconsensus.engine import (
 #: The margins of this programme are small (the clock terms are of order h_min²) and at
 #: Clarabel's default 1e-8 its margin came out 20 times too small (1.5e-7 against 2.9e-6
 #: at h_min = 0.05, α = 0.0225 on the paper's example), below the 1e-7 that counts: that
-#: search took 8 solves to reach 90 % of the slowest schedule, with 1e-9 two to reach 96 %
+#: search took 8 solves to reach 90 % of the slowest schedule, with 1e-9 two or three to
+#: reach 94–96 %
 SOLVER_OPTIONS = dict(CLARABEL_OPTIONS, tol_gap_abs=1e-9, tol_gap_rel=1e-9, tol_feas=1e-9)
 #: polynomial degrees of the clock dependence the search accepts
 DEGREES = (2, 4, 6)
@@ -468,8 +470,6 @@ class ClockedLKF:
 
         if not 0 <= alpha < np.inf:
             return Test(None, None, False)
-        import warnings
-
         self.alpha.value = float(alpha)
         try:
             with warnings.catch_warnings():

@@ -139,15 +139,13 @@ class AffineConicProgram:
                 if not np.any(D):
                     continue
                 k = np.unravel_index(np.argmax(np.abs(D)), D.shape)
-                ratio = (C2 - blk["C0"])[k] / D[k]
-                i = int(round(ratio)) - 2
+                i = int(round((C2 - blk["C0"])[k] / D[k])) - 2
                 # one parameter: the second change is (2 + i) times the first, entrywise
-                if (i not in exclusive or abs(ratio - (2 + i)) > 1e-9 * (2 + i)
-                        or np.abs(C2 - blk["C0"] - (2 + i) * D).max()
+                if (i not in exclusive or np.abs(C2 - blk["C0"] - (2 + i) * D).max()
                         > 1e-9 * (2 + i) * np.abs(D).max()):
                     raise ValueError("exclusive: a block depends on several of these "
                                      "parameters, or on none of them")
-                blk["Cp"][i] = blk["Cp"].get(i, 0) + D
+                blk["Cp"][i] = D  # the per-parameter loop skipped i: its only change
         return out
 
     def _check_affine(self, blocks):

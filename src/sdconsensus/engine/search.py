@@ -126,14 +126,25 @@ def max_alpha(test, hi, tol, *, lo=0.0, margin=DEFAULT_MARGIN, probe=True, lam=N
         elif not r.failed:
             right = (alpha, (margin - r.margin) / -r.slope) if usable else None
 
-    def back_step():
+    def back_step(reach):
         """Newton's step back from an infeasible ``hi``, half a tolerance short of the
         root (a certificate right at the boundary is the worst shaped), if it lands
-        inside the bracket."""
+        inside the bracket within ``reach`` of its width below ``hi``."""
         if right is None or right[0] != hi:
             return None
         est = hi - right[1] - 0.5 * tol
-        return est if lo + 0.45 * tol < est < hi - 0.45 * tol else None
+        inside = lo + 0.45 * tol < est < hi - 0.45 * tol
+        return est if inside and hi - est <= reach * (hi - lo) else None
+
+    def advance(x):
+        """Test ``x`` inside the bracket and move the end it belongs to."""
+        nonlocal lo, hi, have_lo
+        r = attempt(x)
+        if r.certificate is not None:
+            lo, have_lo = x, True
+        else:
+            hi = x
+        remember(x, r)
 
     have_lo = False
     if probe and hi - 0.5 * tol > lo:
@@ -145,14 +156,9 @@ def max_alpha(test, hi, tol, *, lo=0.0, margin=DEFAULT_MARGIN, probe=True, lam=N
         remember(x, r)
         # a probe that only just failed (a mode certified close to the cap): its
         # Newton step back is tried before the bottom of the bracket, which it may spare
-        x = back_step()
-        if x is not None and hi - x <= 0.25 * (hi - lo):
-            r = attempt(x)
-            remember(x, r)
-            if r.certificate is not None:
-                lo, have_lo = x, True
-            else:
-                hi = x
+        x = back_step(0.25)
+        if x is not None:
+            advance(x)
     if not have_lo:
         r = attempt(lo)
         if r.certificate is None and not r.failed:
@@ -185,20 +191,13 @@ def max_alpha(test, hi, tol, *, lo=0.0, margin=DEFAULT_MARGIN, probe=True, lam=N
             # the feasible side's model overshoots: the infeasible side's step, where it
             # lands in the bracket's upper half (a margin flat beyond the boundary, as
             # an SDP's often is, gives a long step that says little), or halve
-            x = back_step()
-            if x is not None and hi - x > 0.5 * (hi - lo):
-                x = None
+            x = back_step(0.5)
         if x is None:
             x = 0.5 * (lo + hi)
         x = min(max(x, lo + 0.45 * tol), hi - 0.45 * tol)
         if not lo < x < hi:
             break
-        r = attempt(x)
-        if r.certificate is not None:
-            lo, have_lo = x, True
-        else:
-            hi = x
-        remember(x, r)
+        advance(x)
     return result()
 
 
