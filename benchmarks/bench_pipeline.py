@@ -1,24 +1,25 @@
 """The whole pipeline from clean, and what a config edit reruns.
 
-    python benchmarks/bench_pipeline.py [--cores 2] [--json] [--no-run]
+    python benchmarks/bench_pipeline.py [--cores 2] [--json] [--no-run] [--keep DIR]
 
 Copies the workflow (Snakefile, workflow/, scripts/, paper/, config.yaml, tests/expected)
-into a temporary directory, runs ``snakemake -c<cores>`` there from clean and reports:
-the wall time, the machine (cores, memory, CPU model, load before the run), the jobs per
-rule and each rule's summed job time (from Snakemake's own start and end stamps in
-``.snakemake/metadata``, so a job's interpreter start is included), and the wall time in
-modes of the naive yardstick of ``bench_certify.py``, timed before and after the run (the
-machine's speed drifts by up to a factor of two).  Then, on the finished run, it dry-runs
-a few edits of ``config.yaml`` and counts the jobs each would rerun, by rule.  Nothing in
-the checkout is touched.  ``--no-run`` skips the timed run (the dry runs then count from
-nothing done, which is not what an edit reruns; use it only to try the script).  The
-numbers the README quotes come from this command.
+into a temporary directory (or ``--keep DIR``, kept), runs ``snakemake -c<cores>`` there
+from clean and reports: the wall time, the machine (cores, memory, CPU model, load before
+the run), the jobs per rule and each rule's summed job time (from Snakemake's own start
+and end stamps in ``.snakemake/metadata``, so a job's interpreter start is included), and
+the wall time in modes of the naive yardstick of ``bench_certify.py``, timed before and
+after the run (the machine's speed drifts by up to a factor of two).  Then, on the
+finished run, it dry-runs a few edits of ``config.yaml`` and counts the jobs each would
+rerun, by rule.  Nothing in the checkout is touched.  ``--no-run`` skips the timed run
+(the dry runs then count from nothing done, which is not what an edit reruns; use it only
+to try the script).  The numbers the README quotes come from this command.
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
+import contextlib
 import json
 import os
 import pathlib
@@ -148,9 +149,19 @@ def main():
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--json", action="store_true", help="print one JSON record")
     ap.add_argument("--no-run", action="store_true", help="skip the timed run")
+    ap.add_argument("--keep", metavar="DIR", type=pathlib.Path,
+                    help="run in DIR (which must not exist) and keep it: its results, logs "
+                         "and .snakemake/metadata, to look at single jobs")
     args = ap.parse_args()
+    if args.keep is not None and args.keep.exists():
+        raise SystemExit(f"--keep: {args.keep} exists; give a new directory")
     report = {"machine": machine()}
-    with tempfile.TemporaryDirectory(prefix="sdconsensus-bench-") as tmp:
+    with contextlib.ExitStack() as stack:
+        if args.keep is None:
+            tmp = stack.enter_context(tempfile.TemporaryDirectory(prefix="sdconsensus-bench-"))
+        else:
+            args.keep.mkdir(parents=True)
+            tmp = str(args.keep.resolve())
         copy_workflow(pathlib.Path(tmp))
         if not args.no_run:
             before = naive_yardstick()

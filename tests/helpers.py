@@ -124,3 +124,23 @@ def realigning_schedule(rng, n, tau_bar, h_min, period, extra=3):
         assert h_min - 1e-12 <= g.min() and g.max() <= tau_bar + 1e-12
         out.append(np.concatenate([[0.0], np.cumsum(g)[:-1]]))
     return out
+
+
+def event_coordinates(model):
+    """The clocked certificate's event coordinates: ``(y, q̂) → (e, r)`` and a right
+    inverse: ``e = C y``, ``r = q̂ − (I ⊗ bᵀ) y``."""
+    n = model.n
+    Bst = np.kron(np.eye(n), model.b[None, :])
+    T = np.block([[model.C, np.zeros((2 * n - 1, n))], [-Bst, np.eye(n)]])
+    R = np.block([[model.C.T, np.zeros((2 * n, n))], [Bst @ model.C.T, np.eye(n)]])
+    return T, R
+
+
+def all_broadcast(m):
+    """The map of every agent broadcasting at once, in ``(y, q̂)`` coordinates."""
+    n = m.n
+    J = np.eye(3 * n)
+    for j in range(n):
+        J[2 * n + j] = 0.0
+        J[2 * n + j, 2 * j:2 * j + 2] = m.b
+    return J

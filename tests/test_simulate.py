@@ -150,3 +150,32 @@ def test_final_only_simulation_matches_dense(rng):
     np.testing.assert_allclose(final.x[-1], full.x[-1], atol=1e-12)
     np.testing.assert_allclose(final.v[-1], full.v[-1], atol=1e-12)
     assert final.x.shape == (2, 300)
+
+
+@pytest.mark.parametrize("store", ["dense", "final"])
+def test_repeated_intervals_use_kept_maps_with_unchanged_results(monkeypatch, rng, store):
+    """A replayed sequence (few distinct intervals, many times over) takes each interval's
+    maps from the simulation's cache: the states are bit for bit those computed without
+    it, and a full cache only stops keeping new intervals."""
+    import sdconsensus.simulate as sim
+
+    adj = graphs.from_spec("paper").adjacency
+    x0, v0 = initial_conditions(rng, 6)
+    h = np.tile([0.9, 0.01, 0.01, 0.3], 50)
+    calls = []
+    real = sim.input_maps
+
+    def counted(A, s):
+        calls.append(len(s))
+        return real(A, s)
+
+    monkeypatch.setattr(sim, "input_maps", counted)
+    kept = simulate(adj, KP, KD, "position", x0, v0, h, dense=3, store=store)
+    assert len(calls) == 3  # one per distinct interval
+    monkeypatch.setattr(sim, "MAPS_CACHE", 0)
+    calls.clear()
+    fresh = simulate(adj, KP, KD, "position", x0, v0, h, dense=3, store=store)
+    assert len(calls) == h.size
+    for a, b in [(kept.x, fresh.x), (kept.v, fresh.v), (kept.t, fresh.t)]:
+        assert np.array_equal(a, b)
+    assert calls[0] == (1 if store == "final" else 4)  # offsets: dense points and the end

@@ -24,6 +24,8 @@ from sdconsensus.modes import check_variant, mode_parameter, system_matrices
 from sdconsensus.settings import SimulationSettings
 
 SAMPLING_LAWS = ("uniform", "periodic")
+#: distinct sampling intervals whose exact maps one simulation keeps
+MAPS_CACHE = 4096
 
 
 @dataclasses.dataclass
@@ -181,6 +183,20 @@ def simulate(adj, kp: float, kd: float, variant: str, x0, v0, intervals,
         return slope * (W @ q) + shift * q
 
     intervals = np.asarray(intervals, float)
+    frac = np.arange(dense) / dense if store == "dense" else np.zeros(0)
+    cache = {}
+
+    def maps(h):
+        # a replayed sequence repeats a few intervals tens of thousands of times: one
+        # exponential per distinct interval (at most MAPS_CACHE kept), the same call as
+        # without the cache
+        hit = cache.get(h)
+        if hit is None:
+            hit = input_maps(A, np.concatenate([frac * h, [h]]))
+            if len(cache) < MAPS_CACHE:
+                cache[h] = hit
+        return hit
+
     x = np.array(x0, float)
     v = np.array(v0, float)
     n, K = x.size, intervals.size
@@ -189,7 +205,7 @@ def simulate(adj, kp: float, kd: float, variant: str, x0, v0, intervals,
         x_first, v_first = x.copy(), v.copy()
         for h in intervals:
             u = held_input(x, v)
-            E, g = input_maps(A, [h])
+            E, g = maps(h)
             x, v = (E[0, 0, 0] * x + E[0, 0, 1] * v + g[0, 0] * u,
                     E[0, 1, 0] * x + E[0, 1, 1] * v + g[0, 1] * u)
         t2 = t_samples[[0, -1]]
@@ -197,7 +213,6 @@ def simulate(adj, kp: float, kd: float, variant: str, x0, v0, intervals,
         return Simulation(t2, xs, vs, t2, xs, vs, intervals)
     x_held = np.empty((K + 1, n))
     v_held = np.empty((K + 1, n))
-    frac = np.arange(dense) / dense
     T = K * dense + 1
     t_out = np.empty(T)
     x_out = np.empty((T, n))
@@ -205,7 +220,7 @@ def simulate(adj, kp: float, kd: float, variant: str, x0, v0, intervals,
     for k, h in enumerate(intervals):
         x_held[k], v_held[k] = x, v
         u = held_input(x, v)
-        E, g = input_maps(A, np.concatenate([frac * h, [h]]))
+        E, g = maps(h)
         # rows: offsets; each agent's [x, v] mapped by the same 2×2 E and g
         xs = E[:, 0, 0, None] * x + E[:, 0, 1, None] * v + g[:, 0, None] * u
         vs = E[:, 1, 0, None] * x + E[:, 1, 1, None] * v + g[:, 1, None] * u

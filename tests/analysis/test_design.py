@@ -247,3 +247,32 @@ def test_the_box_never_widens_beyond_the_gains_domain():
     assert design._widened([[0.1, 10.0], [0.1, 10.0]], [(0, 1), (1, 0)]) == [
         [0.1, 100.0], [0.01, 10.0]]
     assert design._widened([[1.0, hi], [lo, 1.0]], [(0, 1), (1, 0)]) == [[1.0, hi], [lo, 1.0]]
+
+
+def test_a_start_in_the_basin_of_a_found_optimum_is_not_refined_again(monkeypatch):
+    """A grid start within half a grid cell of where an earlier start's refinement ended
+    would only find that optimum again: it is skipped, and says so; a start elsewhere is
+    refined."""
+    kw = dict(tau_bar=TAU, methods="derived", grid=9, compare=None, widen=0)
+    args = (CertificationSettings(tol=1e-2), SearchSettings(n_grid=50))
+
+    def run(starts):
+        monkeypatch.setattr(design, "_grid_starts", lambda land, count: starts)
+        lines = []
+        res = design.design_gains("paper", "position", DesignSettings(**kw), *args,
+                                  progress=lines.append, bracket=BracketSettings(target=0.9))
+        return res, lines
+
+    # the grid point nearest to where the refinement from (1.778, 1.778) ended lies within
+    # half a cell of it (log grid on [0.1, 10]², a cell ln(100)/8 wide)
+    one, _ = run([(5, 5)])
+    cell = np.log(100.0) / 8
+    end = np.log([one.path[-1][0], one.path[-1][1]])
+    nearest = tuple(int(k) for k in np.round((end - np.log(0.1)) / cell))
+    assert nearest != (5, 5)
+    near, lines = run([(5, 5), nearest])
+    assert near.refine_runs == one.refine_runs and near.alpha == one.alpha
+    assert sum("not refined again" in line for line in lines) == 1
+    far_start = tuple(0 if k > 4 else 8 for k in nearest)  # the opposite corner
+    far, lines = run([(5, 5), far_start])
+    assert far.refine_runs > one.refine_runs and not any("not refined" in x for x in lines)

@@ -105,6 +105,28 @@ def test_network_rate_is_the_minimum_over_fully_certified_modes():
         None, -1.0)
 
 
+def test_network_search_above_a_held_rate_stops_at_the_first_mode_below_it():
+    """With ``alpha_min`` (a network rate held by another method) the modes are searched
+    above it: a floor the network reaches gives the same rate as a search from 0, and one
+    above the network's rate ends with nothing at the first mode that misses it."""
+    lams = np.unique(graphs.spectrum(graphs.from_spec("paper").adjacency).eigenvalues[1:])
+    A, B = system_matrices(KP, KD, "full")
+    fam = families.make("derived", A, B, 1.0)
+    ub = [bounds.constant_sampling_bound(A, lam * B, 1.0, 50).upper_bound for lam in lams]
+    alpha, binding = certify.network_max_alpha(fam, lams, ub, tol=1e-3)
+    held, held_binding = certify.network_max_alpha(fam, lams, ub, tol=1e-3,
+                                                   alpha_min=0.5 * alpha)
+    assert held == pytest.approx(alpha, abs=1e-3) and held_binding == binding
+    seen = []
+    missed = certify.network_max_alpha(fam, lams, ub, tol=1e-3, on_mode=seen.append,
+                                       alpha_min=alpha + 0.01)
+    # the binding mode misses it, and no mode after it in the order of the bounds is tried
+    order = [float(lams[k]) for k in np.argsort(ub, kind="stable")]
+    assert missed == (None, binding)
+    assert [r.lam for r in seen] == order[:order.index(binding) + 1]
+    assert seen[-1].alpha is None and all(r.alpha > alpha + 0.01 for r in seen[:-1])
+
+
 def test_consistency_is_being_within_the_bound():
     assert certify.is_consistent(None, 0.3) is None
     assert certify.is_consistent(0.3, 0.3) is True

@@ -147,3 +147,49 @@ def test_an_order_that_does_not_raise_the_lower_side_stalls_the_climb():
                                  BracketSettings(max_order=16, search_length=2,
                                                  search_starts=1))
     assert out.refined == "stalled" and out.lower == 0.2960 and out.lower_method == "x"
+
+
+def test_only_the_modes_that_can_bind_are_refined():
+    """A mode the lifted certificate proves at the network's upper bound binds neither
+    side: it is dropped, and each dropped mode's own lifted rate is indeed at least that
+    bound, while each kept mode's is below it."""
+    from sdconsensus import families
+    from sdconsensus.graphs import from_spec, spectrum
+    from sdconsensus.modes import distinct_modes
+
+    lams, _ = distinct_modes(spectrum(from_spec("paper").adjacency).eigenvalues)
+    upper = 0.29615
+    keep = refinement.binding_candidates(A, B, lams, 1.0, upper)
+    assert [float(lams[i]) for i in keep] == [pytest.approx(LAM2)]  # λ₂ alone binds
+    lifted = families.make("lifted", A, B, 1.0)
+    for i, lam in enumerate(lams):
+        alpha = lifted.max_alpha(float(lam), tol=1e-4).alpha
+        assert (alpha < upper) if i in keep else (alpha >= upper - 1e-4)
+    # one mode, a bound no mode is proved at, or one every mode is proved at (no upper
+    # bound of this network: below its rate) keeps every mode
+    every = list(range(len(lams)))
+    assert refinement.binding_candidates(A, B, [LAM2], 1.0, upper) == [0]
+    assert refinement.binding_candidates(A, B, lams, 1.0, 2.0) == every
+    assert refinement.binding_candidates(A, B, lams, 1.0, 0.1) == every
+
+
+def test_the_longer_search_runs_only_where_polar_alone_falls_short(monkeypatch):
+    """Polar of order 8 comes first: where it meets the target the upper side stays the
+    start's and the longer search is not run; where it does not, the search runs once
+    and lowers the upper side to the stored sequence's exact rate."""
+    calls = []
+    real = refinement.bounds.mode_upper_bound
+
+    def counted(*args, **kw):
+        calls.append(args)
+        return real(*args, **kw)
+
+    monkeypatch.setattr(refinement.bounds, "mode_upper_bound", counted)
+    budget = BracketSettings(max_order=8, search_length=8, search_starts=12)
+    start = refinement.Bracket(0.2651, "lifted", 0.2990, "1")
+    wide = refinement.refine_mode(A, B, LAM2, 1.0, start, 0.03, budget)
+    assert wide.refined == "met" and wide.lower_method == "polar:8" and not calls
+    assert wide.upper == 0.2990 and wide.lower > 0.292
+    tight = refinement.refine_mode(A, B, LAM2, 1.0, start, 0.01, budget)
+    assert len(calls) == 1 and tight.upper == pytest.approx(0.29615, abs=1e-5)
+    assert tight.lower_method == "polar:8" and tight.lower > 0.2925

@@ -1,11 +1,12 @@
 """The full protocol's certificate with a minimum broadcast interval
-(sdconsensus.asynchronous.clocked, docs/asynchronous.md §3b): its event model against the
-simulator's exact maps, its eigenvalue bound, its re-check, and its certificates against
-exact periodic maps of admissible schedules (no certificate algebra involved)."""
+(sdconsensus.asynchronous.clocked, docs/asynchronous.md §3b): its search, its re-check on
+solved certificates, and its certificates against exact periodic maps of admissible
+schedules (no certificate algebra involved); the event model and the eigenvalue bound are
+in test_clocked_check.py."""
 
 import numpy as np
 import pytest
-from helpers import realigning_schedule
+from helpers import all_broadcast, event_coordinates, realigning_schedule
 from scipy.linalg import expm
 
 from sdconsensus import graphs
@@ -17,78 +18,6 @@ from sdconsensus.asynchronous.search import async_upper_bound
 KP, KD = 1.0, 2.0
 PATH3 = graphs.from_spec("path:3").adjacency
 A = np.array([[0.0, 1.0], [-KP, -KD]])
-
-
-def _to_event(model):
-    """``(y, q̂) → (e, r)`` and a right inverse: ``e = C y``, ``r = q̂ − (I ⊗ bᵀ) y``."""
-    n = model.n
-    Bst = np.kron(np.eye(n), model.b[None, :])
-    T = np.block([[model.C, np.zeros((2 * n - 1, n))], [-Bst, np.eye(n)]])
-    R = np.block([[model.C.T, np.zeros((2 * n, n))], [Bst @ model.C.T, np.eye(n)]])
-    return T, R
-
-
-def test_event_model_is_the_simulators_flow_and_broadcast():
-    """One gap of the simulator's exact map (one agent broadcasts at its end) equals
-    ``J_j e^{F t}`` in the event coordinates."""
-    for variant in ("full", "position"):
-        m = async_model(PATH3, KP, KD, variant)
-        em = clocked.event_model(PATH3, KP, KD, variant)
-        T, R = _to_event(m)
-        # every agent at 0; agent 1 also at 0.3 (period 0.3 + 0.3 for the others)
-        Pi = _monodromy(A, m.W, m.b, [np.array([0.0]), np.array([0.0, 0.3]),
-                                      np.array([0.0])], 0.55)
-        want = expm(em.F * 0.25) @ em.jump(1) @ expm(em.F * 0.3)
-        np.testing.assert_allclose(T @ Pi @ R, want @ T @ _all_broadcast(m) @ R, atol=1e-12)
-
-
-def _all_broadcast(m):
-    n = m.n
-    J = np.eye(3 * n)
-    for j in range(n):
-        J[2 * n + j] = 0.0
-        J[2 * n + j, 2 * j:2 * j + 2] = m.b
-    return J
-
-
-def test_supports_keep_each_clock_to_its_own_gap():
-    em = clocked.event_model(graphs.from_spec("paper").adjacency, KP, KD, "full")
-    for j in range(em.n):
-        E, U = em.E[j], em.U[j]
-        np.testing.assert_allclose(E @ E.T, np.eye(E.shape[0]), atol=1e-13)
-        np.testing.assert_allclose(U @ U.T, np.eye(U.shape[0]), atol=1e-13)
-        assert E.shape == (4, em.d) and U.shape[0] <= 8
-        # another agent's broadcast (r_k ← 0) does not touch agent j's term
-        for k in range(em.n):
-            if k != j:
-                np.testing.assert_array_equal(E[:, em.de + k], 0.0)
-        # U spans E^T and F^T E^T: projecting them onto U changes nothing
-        for X in (E.T, em.F.T @ E.T):
-            np.testing.assert_allclose(U.T @ (U @ X), X, atol=1e-12)
-
-
-def test_knots():
-    k = clocked.clock_knots(0.2, 1.0, 2)
-    np.testing.assert_allclose(k, [0.0, 0.2, np.sqrt(0.2), 1.0])
-    np.testing.assert_array_equal(clocked.clock_knots(1.0, 1.0, 3), [0.0, 1.0])
-    for bad in (0.0, -0.1, 1.5):
-        with pytest.raises(ValueError, match="h_min"):
-            clocked.clock_knots(bad, 1.0, 2)
-
-
-def test_poly_min_eig_is_a_lower_bound_and_close():
-    rng = np.random.default_rng(4)
-    for _ in range(20):
-        C = rng.standard_normal((5, 3, 3))
-        C = C + np.swapaxes(C, 1, 2)
-        L = rng.uniform(0.1, 1.0)
-        s = np.linspace(0, L, 20001)
-        true = np.linalg.eigvalsh(np.tensordot(s[:, None] ** np.arange(5), C, axes=1))[:, 0].min()
-        C[0] += (0.01 - true) * np.eye(3)  # smallest eigenvalue about 0.01
-        bound = clocked.poly_min_eig(C, L)
-        assert 0 < bound <= 0.01 + 1e-9 and bound > 0.01 - 1e-3
-        C[0] -= 0.02 * np.eye(3)  # now about −0.01: never reported positive
-        assert clocked.poly_min_eig(C, L) < 0
 
 
 @pytest.fixture(scope="module")
@@ -132,13 +61,13 @@ def test_exact_periodic_maps_respect_the_path_certificate(path_certificate):
     simulator's monodromy).  Random schedules with gaps in [h_min, τ̄]."""
     lkf, _, res = path_certificate
     cert, m = res.certificate, async_model(PATH3, KP, KD, "full")
-    T, R = _to_event(m)
+    T, R = event_coordinates(m)
     rng = np.random.default_rng(7)
     worst = -np.inf
     for period in (1.0, 1.3, 2.0, 2.9):
         for _ in range(8):
             inst = realigning_schedule(rng, 3, 1.0, 0.2, period, extra=4)
-            Phi = T @ _all_broadcast(m) @ _monodromy(A, m.W, m.b, inst, period) @ R
+            Phi = T @ all_broadcast(m) @ _monodromy(A, m.W, m.b, inst, period) @ R
             D = Phi.T @ cert.P0 @ Phi - np.exp(-2 * cert.alpha * period) * cert.P0
             worst = max(worst, np.linalg.eigvalsh(0.5 * (D + D.T)).max())
     assert worst <= 1e-12 * np.linalg.norm(cert.P0, 2)

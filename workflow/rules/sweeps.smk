@@ -36,9 +36,19 @@ rule sweep_refine:
         certification=lambda wildcards: settings(
             "certification", tol=SWEEPS[wildcards.sweep]["tol"]
         ),
-        # the paper point's own target and budget are the certificate tables', and the
-        # upper side stays the chunks' bound: no longer search
-        bracket=settings("bracket", only=("soundness_tol", "target", "max_order", "min_rate")),
+        search=settings("search"),
+        # the paper point's own target and budget are the certificate tables'
+        bracket=settings(
+            "bracket",
+            only=(
+                "soundness_tol",
+                "target",
+                "max_order",
+                "min_rate",
+                "search_length",
+                "search_starts",
+            ),
+        ),
     script:
         "../../scripts/job.py"
 

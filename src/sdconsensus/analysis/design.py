@@ -9,7 +9,9 @@ certificate families, :func:`design_gains` maximises the certified network decay
 2. a local refinement from the best grid points (the best local maxima of the grid,
    ``starts`` of them): bounded Nelder-Mead in ``(ln k_p, ln k_d)`` from a simplex of half
    a grid cell, restarted from its end with a simplex half as large while a restart
-   still gains more than ``tol/2`` (at most ``max_restarts`` times).
+   still gains more than ``tol/2`` (at most ``max_restarts`` times).  A start within half
+   a grid cell of where an earlier start's refinement ended lies in that optimum's basin
+   and is skipped.
 
 The certified rate is the minimum of the modes' rates, so it has sharp ridges where two
 modes cross (and cliffs where a mode stops being certified), and at the bisection
@@ -336,15 +338,25 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
         state = {"best": best}
         on_point = _keep_best(state, path)
 
+        ends = []  # where the earlier starts' refinements ended (ln gains)
         for s, (i, j) in enumerate(_grid_starts(land, d.starts)):
             x = np.log([kp_grid[i], kd_grid[j]])
-            step = 0.5 * cell
+            near = next((e for e in ends if np.all(np.abs(x - e) <= 0.5 * cell)), None)
+            if near is not None:
+                # within half a grid cell of an optimum already found: its basin, whose
+                # refinement would only find that optimum again
+                say(f"start {s + 1} (kp = {kp_grid[i]:.4g}, kd = {kd_grid[j]:.4g}) lies within "
+                    f"half a grid cell of the refined kp = {np.exp(near[0]):.5g}, kd = "
+                    f"{np.exp(near[1]):.5g}: not refined again")
+                continue
+            step, last = 0.5 * cell, None
             start_alpha = prev_end = land[i, j]
             for rnd in range(d.max_restarts + 1):
                 if ev.n_evaluations >= budget:
                     break
                 runs += 1
                 u = _nelder_mead(ev, x, step, box, d.min_step, tol, budget, on_point)
+                last = u
                 r = ev(float(np.exp(u[0])), float(np.exp(u[1])))
                 say(f"refine {runs} (start {s + 1}: kp = {kp_grid[i]:.4g}, kd = {kd_grid[j]:.4g}"
                     f", alpha = {start_alpha:.6g}; round {rnd + 1}, simplex {step.max():.3g} in "
@@ -358,6 +370,8 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
                 x, step = u, 0.5 * step
                 if step.max() < d.min_step:
                     break
+            if last is not None:
+                ends.append(np.asarray(last, float))
         best = state["best"]
 
     # 2b. an optimum on the box's edge: widen the box tenfold on that side, refine on

@@ -24,7 +24,7 @@ DEFAULT_SOUNDNESS_TOL = BracketSettings.soundness_tol
 
 
 def network_max_alpha(family, lambdas, upper_bounds, tol=CertificationSettings.tol, on_mode=None,
-                      factors=None):
+                      factors=None, alpha_min=0.0):
     """Network rate (minimum over modes) without certifying every mode to the end.
 
     Modes are taken in order of increasing upper bound; once a network value
@@ -32,7 +32,9 @@ def network_max_alpha(family, lambdas, upper_bounds, tol=CertificationSettings.t
     solve when it reaches it, a bisection below ``α_net`` when it does not).
     ``factors`` are the modes' factors of ``B`` (``modes.mode_parameter`` of
     ``lambdas``; default: the eigenvalues themselves); the binding mode is reported by
-    its eigenvalue.
+    its eigenvalue.  With ``alpha_min`` (1/s; a network rate already certified by
+    another method) every mode is searched above it only, and the first mode not
+    certified there ends the search with nothing: only a better certificate helps.
 
     Returns
     -------
@@ -44,7 +46,8 @@ def network_max_alpha(family, lambdas, upper_bounds, tol=CertificationSettings.t
     net, binding = None, None
     for k in order:
         res = family.max_alpha(float(factors[k]), tol=tol,
-                               alpha_max=None if net is None else net + 0.5 * tol)
+                               alpha_max=None if net is None else net + 0.5 * tol,
+                               alpha_min=alpha_min)
         if on_mode is not None:
             on_mode(res)
         if res.alpha is None:

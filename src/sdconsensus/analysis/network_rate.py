@@ -129,7 +129,7 @@ def graph_eigenvalues(graph):
 class _BestOf:
     """Several compiled families as one: each mode takes the best certificate of any.
 
-    Presents the ``max_alpha(c, tol, alpha_max)`` interface that
+    Presents the ``max_alpha(c, tol, alpha_max, alpha_min)`` interface that
     :func:`mode_tables.network_max_alpha` calls; a method that reaches ``alpha_max`` (the
     network value so far) ends the mode's search, and each further method searches only
     above the best rate so far (a method that cannot beat it costs one or two solves).
@@ -138,11 +138,11 @@ class _BestOf:
     def __init__(self, fams):
         self.fams = fams  # {method: family}
 
-    def max_alpha(self, c, tol=CertificationSettings.tol, alpha_max=None):
+    def max_alpha(self, c, tol=CertificationSettings.tol, alpha_max=None, alpha_min=0.0):
         best, best_method, solves, failures = None, None, 0, 0
         for name, fam in self.fams.items():
             res = fam.max_alpha(c, tol=tol, alpha_max=alpha_max,
-                                alpha_min=0.0 if best is None else best.alpha)
+                                alpha_min=alpha_min if best is None else best.alpha)
             solves += res.n_solves
             failures += res.solver_failures
             if res.alpha is not None and (best is None or res.alpha > best.alpha):

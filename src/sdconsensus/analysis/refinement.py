@@ -7,11 +7,15 @@ pipeline's bound come first; where the width exceeds the target
 (:class:`~sdconsensus.settings.BracketSettings`), the refinement spends a fixed budget,
 in this order, and stops as soon as the target is met:
 
-1. the upper side: a longer burst search (``search_length``, ``search_starts``);
-2. the lower side: polar certificates (:mod:`sdconsensus.families.polar_search`) of
-   rising order 8, 16, 24, 32 up to ``max_order`` (``paper_order`` at the paper's
-   operating point), searched and verified to a tolerance of a quarter of the target
-   width.
+0. in a network, only the modes that can bind are refined: a mode that the lifted
+   certificate proves at the network's upper bound binds neither side
+   (:func:`binding_candidates`);
+1. the lower side: a polar certificate (:mod:`sdconsensus.families.polar_search`) of
+   order 8, searched above the bracket's lower side and verified to a tolerance of a
+   quarter of the target width;
+2. the upper side: a longer burst search (``search_length``, ``search_starts``);
+3. the lower side again: polar certificates of rising order 16, 24, 32 up to
+   ``max_order`` (``paper_order`` at the paper's operating point).
 
 Every row says what happened (``refined``): ``no`` (the cheap bracket met the target),
 ``met`` (refined until it did), ``budget`` (every order up to ``max_order`` was tried
@@ -20,8 +24,8 @@ lower side, so the higher ones were not tried), ``floor`` (not refined: the uppe
 lies below ``min_rate``, where a relative width says little and, below zero, nothing can
 be certified) or ``inconsistent`` (a certificate above the bound by more than
 ``soundness_tol``: a defect, shown rather than hidden) or, in a sweep, ``large`` (a graph
-certified from its spectrum enclosure, not refined mode by mode).  Only the budget is fixed, never
-a time, so that the same config gives the same rows.
+certified from its spectrum enclosure, not refined mode by mode).  Only the budget is
+fixed, never a time, so that the same config gives the same rows.
 """
 
 from __future__ import annotations
@@ -135,7 +139,7 @@ def refine_mode(A, B, factor, tau_bar, start: Bracket, target,
     """
     f = float(factor)
 
-    def certify(fam, tol, out, uppers):
+    def certify(fam, tol, out, uppers, keep):
         # the search starts at the bracket's lower side: only a better certificate helps
         res = fam.max_alpha(f, tol=tol, alpha_max=out.upper + tol,
                             alpha_min=0.0 if out.lower is None else out.lower)
@@ -145,13 +149,40 @@ def refine_mode(A, B, factor, tau_bar, start: Bracket, target,
                    search)[0]
 
 
+def binding_candidates(A, B, factors, tau_bar, upper, certification=None) -> list:
+    """The modes that can bind a network whose rate is at most ``upper`` (1/s).
+
+    A mode that a valid certificate proves at rate ``upper`` decays at least that fast
+    under every admissible sequence, so it binds neither side of the network's bracket:
+    no sequence brings its rate below ``upper`` and the network's certificate never rests
+    on it.  The cheap certificate asked is the lifted family's, verified at ``upper``
+    (:meth:`~sdconsensus.engine.family.ConicFamily.feasible`).  With one mode, or if
+    every mode is proved (the bracket is then a point), every mode is kept.
+
+    Returns
+    -------
+    list of int
+        Indices into ``factors`` of the modes left to refine.
+    """
+    from sdconsensus import families
+
+    every = list(range(len(factors)))
+    if len(factors) < 2 or not upper > 0:
+        return every
+    c = CertificationSettings() if certification is None else certification
+    fam = families.make("lifted", A, B, tau_bar, c)
+    keep = [i for i in every if fam.feasible(float(factors[i]), float(upper)) is None]
+    return keep or every
+
+
 def _refine(A, B, factors, tau_bar, start, target, certify, bracket, certification, search,
             longer_search=True):
-    """What :func:`refine_mode` and :func:`refine_network` share: the floor, the longer
-    search on every mode's upper side, and the climb of polar orders, in which
-    ``certify(family, tol, bracket, uppers) -> (alpha, binding λ)`` proves the lower side.
-    Without ``longer_search`` the upper side stays the start's, and the modes are taken
-    in the order of their constant-sampling bounds.
+    """What :func:`refine_mode` and :func:`refine_network` share: the floor, the modes
+    that can bind (:func:`binding_candidates`), the climb of polar orders, in which
+    ``certify(family, tol, bracket, uppers, keep) -> (alpha, binding λ)`` proves the
+    lower side over the modes ``keep`` (``uppers`` their bounds, which order them), and,
+    where the first order leaves the bracket wider than the target, the longer search on
+    their upper sides.  Without ``longer_search`` the upper side stays the start's.
 
     Returns ``(Bracket, binding λ of the last order that raised the lower side)``.
     """
@@ -164,29 +195,35 @@ def _refine(A, B, factors, tau_bar, start, target, certify, bracket, certificati
     if not out.upper >= b.min_rate:
         out.refined = "floor"
         return out, None
-    uppers = []
-    for f in factors:
-        Bd = float(f) * np.asarray(B, float)
-        if not longer_search:  # only to order the modes: cheap, exact for constant h
-            uppers.append(bounds.constant_sampling_bound(Bd=Bd, A=A, tau_bar=tau_bar,
-                                                         h_min=c.h_min).upper_bound)
-            continue
-        r = bounds.mode_upper_bound(A, Bd, tau_bar, _search(s, b))
-        uppers.append(r["upper_bound"])
-        out.lower_upper(r["upper_bound"], r["worst_sequence"])
+    keep = binding_candidates(A, B, factors, tau_bar, out.upper, c)
+    Bds = [float(factors[i]) * np.asarray(B, float) for i in keep]
+    # the modes' order until the longer search has run: cheap, exact for constant h
+    uppers = ([bounds.constant_sampling_bound(Bd=Bd, A=A, tau_bar=tau_bar,
+                                              h_min=c.h_min).upper_bound for Bd in Bds]
+              if len(keep) > 1 else [out.upper])
+    searched = not longer_search
     binding, ladder, stalled = None, orders(b.max_order), False
     for i, k in enumerate(ladder):
         if out.meets(target):
             break
         tol = verify_tol(target, out.upper)
-        alpha, lam = certify(_polar(A, B, tau_bar, k, c, tol), tol, out, uppers)
-        if not (alpha is not None and (out.lower is None or alpha > out.lower)):
+        alpha, lam = certify(_polar(A, B, tau_bar, k, c, tol), tol, out, uppers, keep)
+        raised = alpha is not None and (out.lower is None or alpha > out.lower)
+        if raised:
+            binding = lam
+            out.raise_lower(alpha, f"polar:{k}")
+        if not searched and not out.meets(target):
+            # the upper side only where the lower one alone did not meet the target
+            searched, uppers = True, []
+            for Bd in Bds:
+                r = bounds.mode_upper_bound(A, Bd, tau_bar, _search(s, b))
+                uppers.append(r["upper_bound"])
+                out.lower_upper(r["upper_bound"], r["worst_sequence"])
+        if not raised:
             # a higher order proves more only where this one came close: where it fell
             # short of the bracket's lower side, the rest of the budget is not spent
-            stalled = i + 1 < len(ladder)
+            stalled = i + 1 < len(ladder) and not out.meets(target)
             break
-        binding = lam
-        out.raise_lower(alpha, f"polar:{k}")
     out.refined = "met" if out.meets(target) else ("stalled" if stalled else "budget")
     return _judged(out, b), binding
 
@@ -206,10 +243,12 @@ def refine_network(A, B, factors, lambdas, tau_bar, start: Bracket, target,
                    longer_search=True) -> tuple[Bracket, float | None]:
     """Refine the bracket of a network (the minimum over its modes) to ``target``.
 
-    The upper side takes the longer search on every mode (unless ``longer_search`` is
-    False: the start's bound stands); the lower side polar certificates of rising order
-    over all modes, taken in order of their bounds so that only the binding ones are
-    searched to the end (:func:`mode_tables.network_max_alpha`).
+    Only the modes that can bind are refined (:func:`binding_candidates`: those a lifted
+    certificate does not prove at the network's upper bound).  The upper side takes the
+    longer search on each of them (unless ``longer_search`` is False: the start's bound
+    stands); the lower side polar certificates of rising order over them, taken in order
+    of their bounds so that only the binding ones are searched to the end
+    (:func:`mode_tables.network_max_alpha`).
 
     Returns
     -------
@@ -217,9 +256,11 @@ def refine_network(A, B, factors, lambdas, tau_bar, start: Bracket, target,
         ``binding_lambda`` is the mode binding the refined certificate (None if the
         refinement did not raise the lower side).
     """
-    def certify(fam, tol, out, uppers):
-        return mode_tables.network_max_alpha(fam, list(lambdas), uppers, tol,
-                                             factors=list(factors))
+    def certify(fam, tol, out, uppers, keep):
+        # as for one mode: the search starts at the bracket's lower side
+        return mode_tables.network_max_alpha(fam, [lambdas[i] for i in keep], uppers, tol,
+                                             factors=[factors[i] for i in keep],
+                                             alpha_min=0.0 if out.lower is None else out.lower)
 
     return _refine(A, B, factors, tau_bar, start, target, certify, bracket, certification,
                    search, longer_search)

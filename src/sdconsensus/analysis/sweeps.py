@@ -244,14 +244,14 @@ def _keys(df) -> list:
 
 def refine_group(frames, bracket: BracketSettings | None = None,
                  certification: CertificationSettings | None = None,
-                 progress=None) -> pd.DataFrame:
+                 search: SearchSettings | None = None, progress=None) -> pd.DataFrame:
     """The brackets of one group's configurations (one graph, variant, τ̄ and k_p; every
-    k_d), refined to ``bracket.target`` on the lower side as the curves' network points
-    are (:func:`sdconsensus.analysis.refinement.refine_network`): the cheap bracket of the
-    chunks first, then, where it is wider than the target, polar certificates of rising
-    order on the modes that bind.  The upper side stays the chunks' bound (the sequence
-    search of every bound of the project): the longer search would double the cost of a
-    sweep, which has many more points than the curves.
+    k_d), refined to ``bracket.target`` as the curves' network points are
+    (:func:`sdconsensus.analysis.refinement.refine_network`): the cheap bracket of the
+    chunks first, then, where it is wider than the target, on the modes that can bind,
+    a polar certificate of order 8, the longer sequence search (``bracket.search_length``,
+    ``bracket.search_starts`` over ``search``, the chunks' search settings) where that
+    alone does not meet the target, and the higher orders.
 
     A graph certified from its spectrum enclosure (more than :data:`INTERVAL_THRESHOLD`
     distinct modes) is not refined mode by mode: its rows say ``refined = large``.
@@ -281,7 +281,7 @@ def refine_group(frames, bracket: BracketSettings | None = None,
             A, B = system_matrices(r["kp"], r["kd"], r["variant"])
             res, _ = refinement.refine_network(A, B, mode_parameter(r["variant"], lams), lams,
                                                r["tau_bar"], start, b.target, b, certification,
-                                               longer_search=False)
+                                               search)
         rows.append({**{k: r[k] for k in CONFIG_KEY}, "lower": res.lower,
                      "lower_method": res.lower_method, "upper": res.upper, "width": res.width,
                      "refined": res.refined})

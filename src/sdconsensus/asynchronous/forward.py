@@ -333,13 +333,17 @@ class ForwardLKF:
         corners = ([(None, None), (1, None), (None, 2)] if h_min == 0
                    else [(5, None), (None, 4), (1, None), (None, 2)])
 
+        kept = {}  # Ω's pieces of the last V: the compile evaluates one V at every p
+
         def blocks(V, p):
             P = V["P"]
             S = [V[f"S{j}"] for j in range(n)]
             R = [V[f"R{j}"] for j in range(n)]
             X = [V[f"X{j}"] for j in range(n)]
             Y = [V[f"Y{j}"] for j in range(n)]
-            base0, baseP, Od = _terms(model, P, S, R, X, Y)
+            if kept.get("V") is not V:
+                kept.update(V=V, terms=_terms(model, P, S, R, X, Y))
+            base0, baseP, Od = kept["terms"]
             top, top_tb, low = p[2], p[3], p[4]
             out = list(R)
             # positivity of V: [[P, F̄Xᵀ], [F̄X, F̄S + (F̄/τ̄)R]] ⪰ tI

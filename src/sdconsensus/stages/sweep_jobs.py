@@ -22,14 +22,14 @@ def sweep_chunk(*, table, values, certification, search, bracket, sweep, chunk):
     log.info("chunk done in %.2f s", time.perf_counter() - start)
 
 
-def sweep_refine(*, chunks, table, certification, bracket, sweep, group):
+def sweep_refine(*, chunks, table, certification, search, bracket, sweep, group):
     import pandas as pd
 
     start = time.perf_counter()
     log.info("group %s of sweep %s: brackets of %d chunks, refined to %g", group, sweep,
              len(chunks), bracket.target)
     df = sweeps_lib.refine_group([pd.read_csv(p) for p in chunks], bracket, certification,
-                                 progress=log.info)
+                                 search, progress=log.info)
     io.write_csv(table, df)  # full precision: the aggregate matches its rows by value
     log.info("group done in %.2f s: %s", time.perf_counter() - start,
              ", ".join(f"{n} {k}" for k, n in df["refined"].value_counts().sort_index().items()))
