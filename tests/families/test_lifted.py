@@ -119,3 +119,42 @@ def test_benchmark_system_rate():
     bound = constant_sampling_bound(BENCH_A, BENCH_BD, 1.0).upper_bound
     assert 0.95 * bound <= res.alpha <= bound
     assert _log_contraction(res.certificate.P, BENCH_A, BENCH_BD, res.alpha, HS) <= 0
+
+
+def _bisected_cell_rate(nm, npl, c, w, steps=200):
+    """The cell rate by plain bisection on both conditions (the reference; ``w`` the
+    cell's half width)."""
+    lo, hi = np.zeros(c.shape), np.full(c.shape, lifted.RATE_CAP)
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        arg = 1 - mid * w
+        g = ((-mid * c + np.log1p(mid * w) >= np.log(nm))
+             & (arg > 0) & (-mid * c + np.log(np.maximum(arg, 1e-300)) >= np.log(npl)))
+        lo, hi = np.where(g, mid, lo), np.where(g, hi, mid)
+    return lo
+
+
+@pytest.mark.parametrize("newton_steps", [lifted.NEWTON_STEPS, 0])
+def test_cell_rates_are_the_largest_rate_both_ends_hold(monkeypatch, newton_steps):
+    """Newton's root of each cell (or, with no Newton step, the bisection it falls back
+    to) holds at both ends of the cell and lies within a relative 2e-9 of the largest
+    rate that does, found by a long bisection; cells with a norm at 1 or above prove
+    nothing, and no cell is held above RATE_CAP."""
+    monkeypatch.setattr(lifted, "NEWTON_STEPS", newton_steps)
+    rng = np.random.default_rng(3)
+    n = 4000
+    c = rng.uniform(1e-6, 2.0, n)
+    half = c * rng.uniform(1e-3, 0.12, n)
+    nm = np.exp(-rng.uniform(0.0, 3.0, n) * c) * rng.uniform(0.9, 1.05, n)
+    npl = nm * rng.uniform(0.95, 1.05, n)
+    got = lifted._cell_rate(nm, npl, c, half)
+    none = (nm >= 1) | (npl >= 1)
+    assert np.all(got[none] == -np.inf) and none.any() and not none.all()
+    ok = ~none
+    # the conditions at the cell's ends, h_c ∓ w/2: w/2 = half
+    ref = _bisected_cell_rate(nm[ok], npl[ok], c[ok], half[ok])
+    a, w = got[ok], half[ok]
+    assert np.all(-a * c[ok] + np.log1p(a * w) >= np.log(nm[ok]))
+    assert np.all(-a * c[ok] + np.log(1 - a * w) >= np.log(npl[ok]))
+    assert np.all(a <= ref) and np.all(a >= ref * (1 - 2e-9) - 1e-12)
+    assert a.max() <= lifted.RATE_CAP

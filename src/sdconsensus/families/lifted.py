@@ -45,6 +45,9 @@ ROUNDOFF = 1e-12
 #: the largest rate (1/s) a verification cell is held to: far above any rate of a mode
 #: (a cell's own bracket starts at −ln N/(h_c − w/2), which near h = 0 is huge)
 RATE_CAP = 1e3
+#: Newton steps of a cell's rate at most (from the cell bound, quadratic near the root;
+#: a cell whose last iterate does not check falls back to bisection)
+NEWTON_STEPS = 30
 
 
 def search_grid(tau_bar, n=DEFAULT_CELLS):
@@ -113,35 +116,65 @@ def _cell_rate(N_minus, N_plus, centre, half):
     """Largest α ≥ 0 with ``N_∓ ≤ e^{−α h_c}(1 ± α w/2)`` (−inf where N ≥ 1).
 
     The right-hand sides are the tangent of ``e^{−αh}`` at the cell centre, evaluated
-    at the cell's two ends; both sides decrease in α, so bisection applies.
+    at the cell's two ends.  In logarithms the two conditions read ``g_∓(α) ≥ 0`` with
+    ``g_∓(α) = −α h_c + ln(1 ± α w/2) − ln N_∓`` (``half`` is ``w/2``, ``centre`` is
+    ``h_c``), both concave and positive at 0, so the
+    largest α is the root of ``G = min(g_−, g_+)``.  Newton's method from above converges
+    to it monotonically (a concave function lies below its tangents, so every iterate
+    stays on the infeasible side); the answer is taken a relative 1e-9 below the last
+    iterate and checked against both conditions, and a cell where the check fails (none
+    is known) falls back to bisection.
     """
     out = np.full(centre.shape, -np.inf)
     ok = (N_minus < 1) & (N_plus < 1)
     if not ok.any():
         return out
     nm, npl, c, w = N_minus[ok], N_plus[ok], centre[ok], half[ok]
-    lo = np.zeros(nm.shape)
+    log_nm, log_npl = np.log(nm), np.log(npl)
     # (1 ± αw/2) ≤ e^{±αw/2}: the root lies below −ln N / (h_c − w/2) for both ends
     hi = -np.log(np.maximum(nm, npl)) / np.maximum(c - w, 1e-300) + 1.0
     # and no rate above RATE_CAP is ever needed (a cell held to it proves less, soundly)
     hi = np.minimum(hi, RATE_CAP)
 
     def good(a):
-        minus = -a * c + np.log1p(a * w) - np.log(nm) >= 0
+        minus = -a * c + np.log1p(a * w) - log_nm >= 0
         plus_arg = 1 - a * w
         plus = np.where(plus_arg > 0, -a * c + np.log(np.maximum(plus_arg, 1e-300))
-                        - np.log(npl), -np.inf) >= 0
+                        - log_npl, -np.inf) >= 0
         return minus & plus
 
-    # 40 halvings leave the bracket below RATE_CAP·2⁻⁴⁰ ≈ 1e-9 (1/s); lo holds throughout,
-    # so stopping there gives away at most that much
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        g = good(mid)
-        lo = np.where(g, mid, lo)
-        hi = np.where(g, hi, mid)
+    a = np.minimum(hi, (1.0 - 1e-12) / w)  # g_+ is defined below 1/w
+    for _ in range(NEWTON_STEPS):
+        arg = 1.0 - a * w
+        g_m = -a * c + np.log1p(a * w) - log_nm
+        g_p = -a * c + np.log(arg) - log_npl
+        minus = g_m < g_p
+        g = np.where(minus, g_m, g_p)
+        slope = np.where(minus, -c + w / (1.0 + a * w), -c - w / arg)
+        # only an infeasible iterate moves (g < 0 and a negative slope: down); a slope
+        # that is not negative (the root beyond 1/w·…) leaves it for the check below
+        step = np.where((g < 0) & (slope < 0), g / slope, 0.0)
+        a = np.maximum(a - step, 0.0)
+        if not np.any(step > 1e-15 * np.maximum(a, 1e-300)):
+            break
+    lo = np.maximum(a * (1.0 - 1e-9) - 1e-15, 0.0)
+    held = good(lo)
+    if not held.all():
+        lo = np.where(held, lo, _bisect(good, hi, ~held))
     out[ok] = lo
     return out
+
+
+def _bisect(good, hi, sel):
+    """``lo`` of 40 halvings of ``[0, hi]`` on the cells ``sel`` (0 elsewhere): below
+    RATE_CAP·2⁻⁴⁰ ≈ 1e-9 (1/s) of the root, ``lo`` holding throughout."""
+    lo, top = np.zeros(hi.shape), np.where(sel, hi, 0.0)
+    for _ in range(40):
+        mid = 0.5 * (lo + top)
+        g = good(mid) & sel
+        lo = np.where(g, mid, lo)
+        top = np.where(g, top, mid)
+    return lo
 
 
 def initial_edges(tau_bar, h1, width, ratio=0.25):
