@@ -20,6 +20,7 @@ from helpers import BENCH_A, BENCH_BD, PUBLISHED
 from sdconsensus import families, graphs, io
 from sdconsensus.analysis import bounds
 from sdconsensus.analysis import mode_tables as certify
+from sdconsensus.engine import ModeCertificate
 from sdconsensus.families import VALID_METHODS
 from sdconsensus.modes import SELF_SAMPLED_VARIANTS, interval_map, system_matrices
 
@@ -125,6 +126,25 @@ def test_network_search_above_a_held_rate_stops_at_the_first_mode_below_it():
     assert missed == (None, binding)
     assert [r.lam for r in seen] == order[:order.index(binding) + 1]
     assert seen[-1].alpha is None and all(r.alpha > alpha + 0.01 for r in seen[:-1])
+
+
+def test_a_verified_rate_below_the_held_one_ends_the_network_search():
+    """A family that verifies its candidates may report less than ``alpha_min``: that
+    mode is not certified above it, so the search ends there with nothing."""
+
+    class Verifying:
+        def __init__(self):
+            self.calls = []
+
+        def max_alpha(self, c, tol, alpha_max=None, alpha_min=0.0):
+            self.calls.append(c)
+            rate = {0.5: 0.31, -0.5: 0.28, 0.1: 0.4}[c]  # −0.5 verifies below the held 0.3
+            return ModeCertificate(c, rate, None, 1, 0)
+
+    fam = Verifying()
+    out = certify.network_max_alpha(fam, [0.5, -0.5, 0.1], [0.1, 0.2, 0.3], tol=1e-3,
+                                    alpha_min=0.3)
+    assert out == (None, -0.5) and fam.calls == [0.5, -0.5]
 
 
 def test_consistency_is_being_within_the_bound():

@@ -57,7 +57,7 @@ def test_the_refined_lower_side_is_what_polar_proves():
     out = refinement.refine_mode(A, B, LAM2, 1.0, refinement.Bracket(0.2651, "lifted",
                                                                        0.29615, "1"), 0.01)
     k = int(out.lower_method.split(":")[1])
-    tol = refinement.verify_tol(0.01, out.upper)
+    tol = refinement.verify_tol(0.01, 0.2651)  # at the start's lower side
     assert k == 8  # the first order already raises it: the search starts at the start's
     res = PolarFamily(A, B, 1.0, order=k, verify_tol=tol).max_alpha(
         LAM2, tol=tol, alpha_max=out.upper + tol, alpha_min=0.2651)

@@ -10,8 +10,9 @@ certificate families, :func:`design_gains` maximises the certified network decay
    ``starts`` of them): bounded Nelder-Mead in ``(ln k_p, ln k_d)`` from a simplex of half
    a grid cell, restarted from its end with a simplex half as large while a restart
    still gains more than ``tol/2`` (at most ``max_restarts`` times).  A start within half
-   a grid cell of where an earlier start's refinement ended lies in that optimum's basin
-   and is skipped.
+   a grid cell of where an earlier start's refinement ended is taken to lie in that
+   optimum's basin and is skipped (a heuristic, like the choice of starts itself: every
+   reported point is certified either way).
 
 The certified rate is the minimum of the modes' rates, so it has sharp ridges where two
 modes cross (and cliffs where a mode stops being certified), and at the bisection
@@ -343,8 +344,8 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
             x = np.log([kp_grid[i], kd_grid[j]])
             near = next((e for e in ends if np.all(np.abs(x - e) <= 0.5 * cell)), None)
             if near is not None:
-                # within half a grid cell of an optimum already found: its basin, whose
-                # refinement would only find that optimum again
+                # within half a grid cell of an optimum already found: taken to be its
+                # basin, whose refinement would find that optimum again
                 say(f"start {s + 1} (kp = {kp_grid[i]:.4g}, kd = {kd_grid[j]:.4g}) lies within "
                     f"half a grid cell of the refined kp = {np.exp(near[0]):.5g}, kd = "
                     f"{np.exp(near[1]):.5g}: not refined again")

@@ -50,7 +50,9 @@ def network_max_alpha(family, lambdas, upper_bounds, tol=CertificationSettings.t
                                alpha_min=alpha_min)
         if on_mode is not None:
             on_mode(res)
-        if res.alpha is None:
+        # a family that verifies its candidates may report a rate below alpha_min: that
+        # mode is not certified above it either
+        if res.alpha is None or res.alpha < alpha_min:
             return None, float(lambdas[k])
         if net is None or res.alpha < net:
             net, binding = res.alpha, float(lambdas[k])

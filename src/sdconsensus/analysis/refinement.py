@@ -12,7 +12,7 @@ in this order, and stops as soon as the target is met:
    (:func:`binding_candidates`);
 1. the lower side: a polar certificate (:mod:`sdconsensus.families.polar_search`) of
    order 8, searched above the bracket's lower side and verified to a tolerance of a
-   quarter of the target width;
+   quarter of the target width at that lower side;
 2. the upper side: a longer burst search (``search_length``, ``search_starts``);
 3. the lower side again: polar certificates of rising order 16, 24, 32 up to
    ``max_order`` (``paper_order`` at the paper's operating point).
@@ -206,7 +206,9 @@ def _refine(A, B, factors, tau_bar, start, target, certify, bracket, certificati
     for i, k in enumerate(ladder):
         if out.meets(target):
             break
-        tol = verify_tol(target, out.upper)
+        # the target width at the lower side (below the true rate), not at an upper side
+        # the longer search may still lower: the tolerance does not loosen with the order
+        tol = verify_tol(target, out.upper if out.lower is None else out.lower)
         alpha, lam = certify(_polar(A, B, tau_bar, k, c, tol), tol, out, uppers, keep)
         raised = alpha is not None and (out.lower is None or alpha > out.lower)
         if raised:
@@ -244,11 +246,11 @@ def refine_network(A, B, factors, lambdas, tau_bar, start: Bracket, target,
     """Refine the bracket of a network (the minimum over its modes) to ``target``.
 
     Only the modes that can bind are refined (:func:`binding_candidates`: those a lifted
-    certificate does not prove at the network's upper bound).  The upper side takes the
-    longer search on each of them (unless ``longer_search`` is False: the start's bound
-    stands); the lower side polar certificates of rising order over them, taken in order
-    of their bounds so that only the binding ones are searched to the end
-    (:func:`mode_tables.network_max_alpha`).
+    certificate does not prove at the network's upper bound).  The lower side takes polar
+    certificates of rising order over them, taken in order of their bounds so that only
+    the binding ones are searched to the end (:func:`mode_tables.network_max_alpha`); the
+    upper side the longer search on each of them where order 8 leaves the bracket wider
+    than the target (unless ``longer_search`` is False: the start's bound stands).
 
     Returns
     -------
