@@ -1,16 +1,18 @@
 """The whole pipeline from clean, and what a config edit reruns.
 
     python benchmarks/bench_pipeline.py [--cores 2] [--json] [--no-run] [--keep DIR]
+                                        [--scheduler greedy|ilp]
 
-Copies the workflow (Snakefile, workflow/, scripts/, paper/, config.yaml, tests/expected)
-into a temporary directory (or ``--keep DIR``, kept), runs ``snakemake -c<cores>`` there
-from clean and reports: the wall time, the machine (cores, memory, CPU model, load before
-the run), the jobs per rule and each rule's summed job time (from Snakemake's own start
-and end stamps in ``.snakemake/metadata``, so a job's interpreter start is included), and
-the wall time in modes of the naive yardstick of ``bench_certify.py``, timed before and
-after the run (the machine's speed drifts by up to a factor of two).  Then, on the
-finished run, it dry-runs a few edits of ``config.yaml`` and counts the jobs each would
-rerun, by rule.  Nothing in the checkout is touched.  ``--no-run`` skips the timed run
+Copies the workflow (Snakefile, workflow/, profiles/, scripts/, paper/, config.yaml,
+tests/expected) into a temporary directory (or ``--keep DIR``, kept), runs
+``snakemake -c<cores>`` there from clean (with the workflow profile's scheduler, or
+``--scheduler``'s) and reports: the wall time, the machine (cores, memory, CPU model,
+load before the run), the jobs per rule and each rule's summed job time (from Snakemake's
+own start and end stamps in ``.snakemake/metadata``, so a job's interpreter start is
+included), and the wall time in modes of the naive yardstick of ``bench_certify.py``,
+timed before and after the run (the machine's speed drifts by up to a factor of two).
+Then, on the finished run, it dry-runs a few edits of ``config.yaml`` and counts the jobs
+each would rerun, by rule.  Nothing in the checkout is touched.  ``--no-run`` skips the timed run
 (the dry runs then count from nothing done, which is not what an edit reruns; use it only
 to try the script).  The numbers the README quotes come from this command.
 """
@@ -34,7 +36,7 @@ import time
 import yaml
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-COPIED = ("Snakefile", "workflow", "scripts", "paper", "config.yaml")
+COPIED = ("Snakefile", "workflow", "profiles", "scripts", "paper", "config.yaml")
 
 #: config edits whose reruns the README states: name -> function of the loaded config
 EDITS = {
@@ -149,6 +151,8 @@ def main():
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--json", action="store_true", help="print one JSON record")
     ap.add_argument("--no-run", action="store_true", help="skip the timed run")
+    ap.add_argument("--scheduler", choices=("greedy", "ilp"),
+                    help="Snakemake's scheduler (default: profiles/default's, greedy)")
     ap.add_argument("--keep", metavar="DIR", type=pathlib.Path,
                     help="run in DIR (which must not exist) and keep it: its results, logs "
                          "and .snakemake/metadata, to look at single jobs")
@@ -167,7 +171,9 @@ def main():
             before = naive_yardstick()
             print(f"running the pipeline with -c{args.cores} in {tmp} ...", file=sys.stderr)
             start = time.perf_counter()
-            snakemake(tmp, f"-c{args.cores}", "--quiet", "rules")
+            extra = () if args.scheduler is None else ("--scheduler", args.scheduler)
+            snakemake(tmp, f"-c{args.cores}", "--quiet", "rules", *extra)
+            report["scheduler"] = args.scheduler or "profile"
             report["wall_s"] = round(time.perf_counter() - start, 1)
             # the yardstick before and after the run: the machine's speed drifts
             report["naive_s_per_mode"] = round(0.5 * (before + naive_yardstick()), 3)
@@ -183,7 +189,8 @@ def main():
     print(f"machine: {m['cores']} cores, {m.get('memory_gib')} GiB, {m.get('cpu')}, "
           f"Python {m['python']}, load {m['load_1min_before']:.2f} before the run")
     if "wall_s" in report:
-        print(f"pipeline from clean, -c{args.cores}: {report['wall_s']} s wall, "
+        print(f"pipeline from clean, -c{args.cores}, scheduler {report['scheduler']}: "
+              f"{report['wall_s']} s wall, "
               f"{report['jobs']} jobs, {report['job_seconds']} s of job time")
         print(f"naive yardstick (benchmarks/bench_certify.py) {report['naive_s_per_mode']} s a "
               f"mode: the wall time is {report['wall_naive_modes']} naive modes")

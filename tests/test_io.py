@@ -69,3 +69,32 @@ def test_equal_arrays_give_equal_bytes(tmp_path):
     # numpy reads it as any .npz
     with np.load(tmp_path / "a.npz") as z:
         np.testing.assert_array_equal(z["t"], arrays["t"])
+
+
+def _both(tmp_path, rows, columns=None):
+    a, b = tmp_path / "pandas.csv", tmp_path / "rows.csv"
+    io.write_csv(a, pd.DataFrame(rows, columns=columns))
+    io.write_rows(b, rows, columns)
+    return a.read_bytes(), b.read_bytes()
+
+
+def test_rows_are_written_as_pandas_writes_them(tmp_path):
+    """write_rows gives pandas' bytes without pandas: the column types pandas infers (an
+    integer column with a gap written as floats, bools, text with commas and quotes,
+    numpy scalars, NaN and None as empty cells, ±0, ±inf, the shortest float forms) and
+    the order of the columns, given or first seen."""
+    rng = np.random.default_rng(5)
+    odd = [dict(a=1, b=2.5, c=None, d=True, e='x,"y"', f=np.float64(0.1), g=np.int64(3),
+                h=float("nan"), i=1e-300, j=-0.0, k=float("inf"), m=np.bool_(False))
+           for _ in range(3)]
+    odd[1].update(a=None, c=0.2, d=None, e=None, g=None, k=-np.inf)
+    rand = [dict(x=float(rng.standard_normal() * 10.0 ** rng.integers(-20, 20)),
+                 y=int(rng.integers(0, 10)), z=None if rng.random() < 0.3 else rng.random(),
+                 s=str(rng.random()), t=bool(rng.random() < 0.5)) for _ in range(300)]
+    for rows, columns in [(odd, None), (rand, None), (rand, ["z", "x", "absent"]),
+                          ([], ["a", "b"]), ([dict(a=1), dict(b=2.0)], None)]:
+        want, got = _both(tmp_path, rows, columns)
+        assert got == want
+    # and it reads back to the same values
+    back = pd.read_csv(tmp_path / "rows.csv")
+    assert list(back.columns) == ["a", "b"] and back["b"].iloc[1] == 2.0

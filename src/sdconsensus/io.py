@@ -51,6 +51,71 @@ def write_csv(path, frame, **kwargs) -> None:
         frame.to_csv(tmp, index=False, lineterminator="\n", **kwargs)
 
 
+def write_rows(path, rows, columns=None) -> None:
+    """Write a list of dicts as CSV, atomically, byte for byte as
+    ``write_csv(path, pandas.DataFrame(rows, columns=columns))`` would, without pandas.
+
+    A job that only writes its rows then starts without importing pandas (a third of a
+    second).  Each column is typed as pandas types it: only numbers (bools apart) with a
+    float or a missing value are floats (an integer written ``2.0``), only integers are
+    integers, only bools are bools, anything else is text; a missing value (``None`` or
+    NaN) is an empty cell.  Floats are written in their shortest round-trip form.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+    columns : sequence of str, optional
+        The columns in order (default: the keys in order of first appearance).
+    """
+    import csv
+    import io as _io
+    import math
+    import numbers
+
+    rows = list(rows)
+    if columns is None:
+        columns = list(dict.fromkeys(k for r in rows for k in r))
+
+    def missing(v):
+        return v is None or (isinstance(v, float) and math.isnan(v))
+
+    def kind(col):
+        vals = [r.get(col) for r in rows]
+        present = [v for v in vals if not missing(_plain(v))]
+        if present and all(isinstance(_plain(v), bool) for v in present):
+            return "bool" if len(present) == len(vals) else "text"
+        if present and all(isinstance(_plain(v), numbers.Real)
+                           and not isinstance(_plain(v), bool) for v in present):
+            ints = all(isinstance(_plain(v), numbers.Integral) for v in present)
+            return "int" if ints and len(present) == len(vals) else "float"
+        return "text" if present else "float"
+
+    kinds = {c: kind(c) for c in columns}
+
+    def cell(v, k):
+        v = _plain(v)
+        if missing(v):
+            return ""
+        if k == "float":
+            return repr(float(v))
+        return str(v)
+
+    buf = _io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    for r in rows:
+        w.writerow([cell(r.get(c), kinds[c]) for c in columns])
+    write_text(path, buf.getvalue())
+
+
+def _plain(v):
+    """A numpy scalar as the Python number it holds; anything else unchanged."""
+    item = getattr(v, "item", None)
+    if item is not None and getattr(v, "shape", None) == ():
+        return item()
+    return v
+
+
 def write_npz(path, arrays: dict) -> None:
     """Write arrays as an uncompressed ``.npz`` with fixed zip timestamps, atomically.
 

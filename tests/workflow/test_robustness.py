@@ -54,7 +54,7 @@ def _small_config(root, seed=None):
 def _workdir(base, root, name, cfg):
     d = base / name
     d.mkdir()
-    for item in ("Snakefile", "workflow", "scripts", "paper"):
+    for item in ("Snakefile", "workflow", "profiles", "scripts", "paper"):
         src = root / item
         (shutil.copytree if src.is_dir() else shutil.copy)(src, d / item)
     shutil.copytree(root / "tests" / "expected", d / "tests" / "expected")

@@ -25,6 +25,7 @@ def workdir(tmp_path_factory, root):
     d = tmp_path_factory.mktemp("wf")
     shutil.copy(root / "Snakefile", d)
     shutil.copytree(root / "workflow", d / "workflow")
+    shutil.copytree(root / "profiles", d / "profiles")
     shutil.copytree(root / "scripts", d / "scripts")
     shutil.copytree(root / "tests" / "expected", d / "tests" / "expected")
     cfg = yaml.safe_load((root / "config.yaml").read_text())

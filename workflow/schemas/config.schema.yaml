@@ -119,8 +119,9 @@ properties:
     properties:
       target:
         description: >
-          Relative width (upper - lower)/upper to which every bracket of the curves is
-          refined (a longer sequence search, then polar certificates of rising order);
+          Relative width (upper - lower)/upper to which every bracket of the curves and
+          sweeps is refined (on the modes that can bind: a polar certificate, a longer
+          sequence search where it alone falls short, then polar of rising order);
           points the budget cannot bring there are marked refined = budget.
         type: number
         x-domain: bracket_target

@@ -13,9 +13,9 @@ import dataclasses
 import itertools
 import logging
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from sdconsensus import families, graphs
 from sdconsensus.analysis import bounds as _bounds
@@ -23,6 +23,9 @@ from sdconsensus.analysis import mode_tables as certify
 from sdconsensus.domains import DENSE_LIMIT
 from sdconsensus.modes import distinct_modes, mode_parameter, system_matrices
 from sdconsensus.settings import BracketSettings, CertificationSettings, SearchSettings
+
+if TYPE_CHECKING:  # a chunk's job runs without pandas; the tables' functions import it
+    import pandas as pd
 
 log = logging.getLogger(__name__)
 
@@ -217,6 +220,8 @@ def aggregate(frames, refined=()) -> pd.DataFrame:
     (:data:`TABLE_COLUMNS`): the refined one of ``refined`` (frames of
     :data:`BRACKET_COLUMNS`, from :func:`refine_group`) where given, else the chunks'
     own, marked ``refined = no``."""
+    import pandas as pd
+
     df = _chunks(frames)
     out = pd.concat([df, brackets(df)], axis=1)
     out["refined"] = "no"
@@ -231,6 +236,8 @@ def aggregate(frames, refined=()) -> pd.DataFrame:
 
 
 def _chunks(frames) -> pd.DataFrame:
+    import pandas as pd
+
     df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=COLUMNS)
     return df[COLUMNS].sort_values(["graph", "variant", "method", "tau_bar", "kp", "kd"],
                                    kind="mergesort").reset_index(drop=True)
@@ -260,6 +267,8 @@ def refine_group(frames, bracket: BracketSettings | None = None,
     -------
     DataFrame with :data:`BRACKET_COLUMNS`, one row per configuration
     """
+    import pandas as pd
+
     from sdconsensus.analysis import refinement
 
     b = BracketSettings() if bracket is None else bracket
@@ -296,6 +305,8 @@ def brackets(df: pd.DataFrame) -> pd.DataFrame:
     ``lower`` and ``lower_method`` (the best valid certificate that is consistent with
     its bound), ``upper`` (the smallest bound of the configuration's rows) and ``width``
     (``(upper − lower)/upper``, empty without a certificate or for ``upper ≤ 0``)."""
+    import pandas as pd
+
     truth = {True: True, "True": True, "true": True}
     key = pd.Series([repr(tuple(r)) for r in df[CONFIG_KEY].itertuples(index=False)],
                     index=df.index)

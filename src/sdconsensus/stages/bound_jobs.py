@@ -10,12 +10,10 @@ from sdconsensus.stages import log
 
 
 def bounds(*, graph_json, table, kp, kd, tau_bar, search, graph, variant):
-    import pandas as pd
-
     g = io.read_json(graph_json)
     start = time.perf_counter()
     rows = certify.bound_modes_table(g["name"], g["eigenvalues"], kp, kd, tau_bar, variant,
                                      search, progress=log.info)
-    io.write_csv(table, pd.DataFrame(rows))
+    io.write_rows(table, rows)
     log.info("%s: %d mode bounds (%s) in %.2f s", graph, len(rows), variant,
              time.perf_counter() - start)

@@ -10,14 +10,12 @@ from sdconsensus.stages import log
 
 
 def certify(*, graph_json, table, kp, kd, tau_bar, certification, graph, variant, method):
-    import pandas as pd
-
     g = io.read_json(graph_json)
     start = time.perf_counter()
     rows = certify_lib.certify_modes_table(g["name"], g["eigenvalues"], kp, kd, tau_bar,
                                            variant, method, certification,
                                            progress=log.info)
-    io.write_csv(table, pd.DataFrame(rows))
+    io.write_rows(table, rows)
     fails = sum(r["solver_failures"] for r in rows)
     log.info("%s: %d mode certificates (%s/%s) in %.2f s, %d solver failures counted as "
              "not certified", graph, len(rows), variant, method, time.perf_counter() - start,

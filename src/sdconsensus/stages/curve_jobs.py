@@ -11,9 +11,7 @@ from sdconsensus.stages import log
 
 
 def _write(path, rows):
-    import pandas as pd
-
-    io.write_csv(path, pd.DataFrame(rows))
+    io.write_rows(path, rows)  # without pandas: these jobs only write their rows
 
 
 def curve_lambda(*, table, kp, kd, tau_bar, points, certification, variant, method):

@@ -10,15 +10,13 @@ from sdconsensus.stages import log
 
 
 def sweep_chunk(*, table, values, certification, search, bracket, sweep, chunk):
-    import pandas as pd
-
     start = time.perf_counter()
     log.info("chunk %s of sweep %s: graph %s, %s, %s, tau_bar=%g, kp=%g, %d kd values", chunk,
              sweep, values["graph"], values["variant"], "+".join(values["methods"]),
              values["tau_bar"], values["kp"], len(values["kd"]))
     rows = sweeps_lib.run_chunk(values, certification, search=search, bracket=bracket,
                                 progress=log.info)
-    io.write_csv(table, pd.DataFrame(rows, columns=sweeps_lib.COLUMNS))
+    io.write_rows(table, rows, columns=sweeps_lib.COLUMNS)  # without pandas
     log.info("chunk done in %.2f s", time.perf_counter() - start)
 
 
