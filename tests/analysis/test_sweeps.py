@@ -179,6 +179,33 @@ def test_refinement_groups_and_the_refined_brackets_in_the_table():
     assert other["lower"] == 0.25 and other["refined"] == "no"
 
 
+def test_rows_are_judged_again_against_a_refined_upper_side():
+    """Where the refinement's longer search lowered a configuration's upper side below
+    the chunk's bound, each row's consistency is judged against the lower one: a
+    certificate between the two is no longer consistent, and the summary counts it."""
+    import pandas as pd
+
+    def row(method, alpha):
+        return dict({c: None for c in sweeps.COLUMNS}, sweep="s", graph="paper",
+                    variant="full", method=method, tau_bar=1.0, kp=1.0, kd=2.0, h_min=0.0,
+                    alpha=alpha, upper_bound=0.32, valid=True,
+                    consistent=None if alpha is None else alpha <= 0.32)
+
+    refined = pd.DataFrame([{"graph": "paper", "variant": "full", "tau_bar": 1.0, "kp": 1.0,
+                             "kd": 2.0, "h_min": 0.0, "lower": 0.2931, "lower_method": "polar:8",
+                             "upper": 0.29615, "width": 0.0103, "refined": "budget"}])
+    chunk = pd.DataFrame([row("derived", 0.1418), row("printed", 0.31), row("lifted", None)])
+    df = sweeps.aggregate([chunk], [refined], soundness_tol=1e-6)
+    judged = dict(zip(df["method"], df["consistent"], strict=True))
+    assert judged["derived"] is True and judged["printed"] is False
+    assert pd.isna(judged["lifted"])  # nothing certified: nothing to judge
+    assert "1 ABOVE THEIR BOUND" in sweeps.summary_line("s", df)
+    # without the refinement the chunk's own judgement stands
+    cheap = sweeps.aggregate([chunk])
+    judged = dict(zip(cheap["method"], cheap["consistent"], strict=True))
+    assert judged["derived"] is True and judged["printed"] is True
+
+
 def test_a_large_graph_is_not_refined_mode_by_mode():
     import pandas as pd
 

@@ -55,7 +55,7 @@ def test_chunks_aggregate_and_figure(tmp_path, capsys, saved):
 
     table = tmp_path / "s.csv"
     sweep_jobs.sweep_aggregate(chunks=chunk_paths[::-1], brackets=bracket_paths, table=str(table),
-                               sweep="s")
+                               bracket=BracketSettings(), sweep="s")
     df = pd.read_csv(table)
     assert list(df["tau_bar"]) == [0.5, 1.0]  # sorted, whatever the order of the chunks
     assert df["lower"].iloc[1] == pytest.approx(refined["lower"].iloc[0], abs=1e-9)

@@ -63,6 +63,9 @@ rule sweep_aggregate:
         "logs/sweeps/{sweep}.log",
     conda:
         "../envs/sdconsensus.yaml"
+    params:
+        # the rows' consistency, judged again against a refined (lower) upper side
+        bracket=settings("bracket", only=("soundness_tol",)),
     script:
         "../../scripts/job.py"
 

@@ -33,11 +33,11 @@ def sweep_refine(*, chunks, table, certification, search, bracket, sweep, group)
              ", ".join(f"{n} {k}" for k, n in df["refined"].value_counts().sort_index().items()))
 
 
-def sweep_aggregate(*, chunks, brackets, table, sweep):
+def sweep_aggregate(*, chunks, brackets, table, bracket, sweep):
     import pandas as pd
 
     df = sweeps_lib.aggregate([pd.read_csv(p) for p in chunks],
-                              [pd.read_csv(p) for p in brackets])
+                              [pd.read_csv(p) for p in brackets], bracket.soundness_tol)
     io.write_csv(table, df, float_format="%.10g")
     line = sweeps_lib.summary_line(sweep, df)
     log.info(line)
