@@ -15,6 +15,7 @@ from sdconsensus import families, graphs, modes
 from sdconsensus.analysis import bounds, design
 from sdconsensus.analysis import mode_tables as certify
 from sdconsensus.analysis.network_rate import network_rate
+from sdconsensus.output import tables
 from sdconsensus.settings import (
     BracketSettings,
     CertificationSettings,
@@ -193,9 +194,9 @@ def test_design_table_row_flags_the_box_edge():
                consistent=True, compare=None, compare_bound=None, speedup=None,
                n_evaluations=10, solver_failures=0, kp_grid=[0.1, 1.0, 10.0],
                kd_grid=[0.1, 1.0, 10.0], graph="paper")
-    assert design.table_row(rec)["at_box_edge"] is True
-    assert design.table_row(dict(rec, kp=3.0))["at_box_edge"] is False
-    assert design.table_row(dict(rec, kp=None))["at_box_edge"] is None
+    assert tables.design_row(rec)["at_box_edge"] is True
+    assert tables.design_row(dict(rec, kp=3.0))["at_box_edge"] is False
+    assert tables.design_row(dict(rec, kp=None))["at_box_edge"] is None
 
 
 def test_both_gains_are_judged_on_the_tight_footing(result):
@@ -236,7 +237,7 @@ def test_an_optimum_on_the_box_edge_widens_the_box():
                                CertificationSettings(tol=1e-2), SearchSettings(n_grid=50),
                                bracket=BracketSettings(target=0.9))
     assert edge.widened == 0 and edge.kp == pytest.approx(10.0)
-    assert design.table_row(edge.to_dict())["at_box_edge"] is True
+    assert tables.design_row(edge.to_dict())["at_box_edge"] is True
     assert res.alpha > edge.alpha
 
 

@@ -249,3 +249,37 @@ def to_latex(frame: pd.DataFrame) -> str:
         lines.append(" & ".join(_fmt(v).replace("_", r"\_") for v in rec) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}"]
     return "\n".join(lines) + "\n"
+
+
+# -- the design table ---------------------------------------------------------------
+def design_row(record) -> dict:
+    """One row of the design table from a
+    :meth:`~sdconsensus.analysis.design.GainDesign.to_dict` record."""
+    ub, cmp, cb = record.get("upper_bound") or {}, record.get("compare") or {}, \
+        record.get("compare_bound") or {}
+    tight, ct = record.get("tight") or {}, record.get("compare_tight") or {}
+    return dict(graph=record.get("graph"), variant=record["variant"],
+                tau_bar=record["tau_bar"], methods="+".join(record["methods"]),
+                kp=record["kp"], kd=record["kd"], alpha=record["alpha"],
+                method=record["method"], binding_lambda=record["binding_lambda"],
+                upper_bound=ub.get("upper_bound"), bound_lambda=ub.get("binding_lambda"),
+                consistent=record["consistent"], compare_kp=cmp.get("kp"),
+                compare_kd=cmp.get("kd"), compare_alpha=cmp.get("alpha"),
+                compare_bound=cb.get("upper_bound"), speedup=record["speedup"],
+                gain_points=record["n_evaluations"], solver_failures=record["solver_failures"],
+                at_box_edge=_at_edge(record), tight_alpha=tight.get("lower"),
+                tight_method=tight.get("lower_method"), tight_width=tight.get("width"),
+                compare_tight_alpha=ct.get("lower"),
+                compare_tight_method=ct.get("lower_method"),
+                tight_speedup=record.get("tight_speedup"), widened=record.get("widened", 0))
+
+
+def _at_edge(record):
+    """Whether the designed gains lie on the final search box's boundary (within 1 %)."""
+    from sdconsensus.analysis.design import edge_sides
+
+    if record["kp"] is None:
+        return None
+    box = record.get("box") or ((record["kp_grid"][0], record["kp_grid"][-1]),
+                                (record["kd_grid"][0], record["kd_grid"][-1]))
+    return bool(edge_sides((record["kp"], record["kd"]), box))

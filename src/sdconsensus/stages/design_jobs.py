@@ -29,7 +29,7 @@ def design_table(*, designs, tables_out, figures, style):
     from sdconsensus.output import evidence_figures, tables
 
     records = [io.read_json(p) for p in designs]
-    df = pd.DataFrame([design_lib.table_row(r) for r in records])
+    df = pd.DataFrame([tables.design_row(r) for r in records])
     tables.write_tables(df, tables_out)
     for rec, paths in zip(records, figure_pairs(figures), strict=True):
         evidence_figures.design_figure(rec, paths, style)
