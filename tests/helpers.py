@@ -24,6 +24,19 @@ PUBLISHED = {"Fridman et al. 2004": 0.869, "Naghshtabrizi et al. 2008": 1.113,
              "Fridman 2010": 1.695, "Seuret 2012": 1.723, "constant sampling": 1.729}
 
 
+def spy(monkeypatch, owner, name, record=lambda *args, **kw: args):
+    """Wrap ``owner.name`` for the test (monkeypatched): each call still goes through,
+    and ``record(*args, **kw)`` of it is appended to the returned list."""
+    calls, real = [], getattr(owner, name)
+
+    def wrapper(*args, **kw):
+        calls.append(record(*args, **kw))
+        return real(*args, **kw)
+
+    monkeypatch.setattr(owner, name, wrapper)
+    return calls
+
+
 def run_cli(argv, capfd):
     """``(status, stdout, stderr)`` of ``sdconsensus ARGV``, run in this process.
 

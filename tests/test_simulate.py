@@ -4,6 +4,7 @@ final-only runs equal to dense ones, and the self-sampled protocol's agent equat
 import numpy as np
 import pytest
 from helpers import agents_ivp as _agents_ivp
+from helpers import spy
 from scipy.integrate import solve_ivp
 
 from sdconsensus import graphs
@@ -162,14 +163,7 @@ def test_repeated_intervals_use_kept_maps_with_unchanged_results(monkeypatch, rn
     adj = graphs.from_spec("paper").adjacency
     x0, v0 = initial_conditions(rng, 6)
     h = np.tile([0.9, 0.01, 0.01, 0.3], 50)
-    calls = []
-    real = sim.input_maps
-
-    def counted(A, s):
-        calls.append(len(s))
-        return real(A, s)
-
-    monkeypatch.setattr(sim, "input_maps", counted)
+    calls = spy(monkeypatch, sim, "input_maps", lambda A, s: len(s))
     kept = simulate(adj, KP, KD, "position", x0, v0, h, dense=3, store=store)
     assert len(calls) == 3  # one per distinct interval
     monkeypatch.setattr(sim, "MAPS_CACHE", 0)

@@ -56,10 +56,10 @@ def write_rows(path, rows, columns=None) -> None:
     ``write_csv(path, pandas.DataFrame(rows, columns=columns))`` would, without pandas.
 
     A job that only writes its rows then starts without importing pandas (a third of a
-    second).  Each column is typed as pandas types it: only numbers (bools apart) with a
-    float or a missing value are floats (an integer written ``2.0``), only integers are
-    integers, only bools are bools, anything else is text; a missing value (``None`` or
-    NaN) is an empty cell.  Floats are written in their shortest round-trip form.
+    second).  A column is written as pandas would type it: only numbers (bools apart) with a
+    float or a missing value are floats, in their shortest round-trip form (an integer
+    written ``2.0``); every other value (integers, bools, text) as its ``str``; a missing
+    value (``None`` or NaN) is an empty cell.
 
     Parameters
     ----------
@@ -75,36 +75,32 @@ def write_rows(path, rows, columns=None) -> None:
     rows = list(rows)
     if columns is None:
         columns = list(dict.fromkeys(k for r in rows for k in r))
+    table = [[_plain(r.get(c)) for c in columns] for r in rows]
 
     def missing(v):
         return v is None or (isinstance(v, float) and math.isnan(v))
 
-    def kind(col):
-        vals = [r.get(col) for r in rows]
-        present = [v for v in vals if not missing(_plain(v))]
-        if present and all(isinstance(_plain(v), bool) for v in present):
-            return "bool" if len(present) == len(vals) else "text"
-        if present and all(isinstance(_plain(v), numbers.Real)
-                           and not isinstance(_plain(v), bool) for v in present):
-            ints = all(isinstance(_plain(v), numbers.Integral) for v in present)
-            return "int" if ints and len(present) == len(vals) else "float"
-        return "text" if present else "float"
+    def float_column(vals):
+        # pandas' float64: numbers only (bools apart), with a float or a missing value
+        present = [v for v in vals if not missing(v)]
+        return (bool(present)
+                and all(isinstance(v, numbers.Real) and not isinstance(v, bool)
+                        for v in present)
+                and (len(present) < len(vals)
+                     or not all(isinstance(v, numbers.Integral) for v in present)))
 
-    kinds = {c: kind(c) for c in columns}
+    floats = [float_column(col) for col in zip(*table, strict=True)]
 
-    def cell(v, k):
-        v = _plain(v)
+    def cell(v, is_float):
         if missing(v):
             return ""
-        if k == "float":
-            return repr(float(v))
-        return str(v)
+        return repr(float(v)) if is_float else str(v)
 
     buf = _io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(columns)
-    for r in rows:
-        w.writerow([cell(r.get(c), kinds[c]) for c in columns])
+    for vals in table:
+        w.writerow([cell(v, f) for v, f in zip(vals, floats, strict=True)])
     write_text(path, buf.getvalue())
 
 

@@ -3,6 +3,7 @@ what the certificates prove or the sequences attain."""
 
 import numpy as np
 import pytest
+from helpers import spy
 
 from sdconsensus.analysis import bounds, refinement
 from sdconsensus.domains import DomainError
@@ -177,14 +178,7 @@ def test_the_longer_search_runs_only_where_polar_alone_falls_short(monkeypatch):
     """Polar of order 8 comes first: where it meets the target the upper side stays the
     start's and the longer search is not run; where it does not, the search runs once
     and lowers the upper side to the stored sequence's exact rate."""
-    calls = []
-    real = refinement.bounds.mode_upper_bound
-
-    def counted(*args, **kw):
-        calls.append(args)
-        return real(*args, **kw)
-
-    monkeypatch.setattr(refinement.bounds, "mode_upper_bound", counted)
+    calls = spy(monkeypatch, refinement.bounds, "mode_upper_bound")
     budget = BracketSettings(max_order=8, search_length=8, search_starts=12)
     start = refinement.Bracket(0.2651, "lifted", 0.2990, "1")
     wide = refinement.refine_mode(A, B, LAM2, 1.0, start, 0.03, budget)

@@ -4,6 +4,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from helpers import spy
 
 from sdconsensus.families import enclosures
 from sdconsensus.graphs import from_spec, spectrum
@@ -91,14 +92,7 @@ def test_interval_product_contains_every_product(rng):
 def test_the_drift_part_is_shared_through_the_cache(monkeypatch):
     """e^{Ah} and Γ(h) are computed once per (A, h): a second mode of the same drift and a
     repeated h reuse them, another drift does not, and the results are the same."""
-    calls = []
-    real = enclosures._exponentials
-
-    def counting(A, hs):
-        calls.append(list(hs))
-        return real(A, hs)
-
-    monkeypatch.setattr(enclosures, "_exponentials", counting)
+    calls = spy(monkeypatch, enclosures, "_exponentials", lambda A, hs: list(hs))
     monkeypatch.setattr(enclosures, "_CACHE", {})
     A, B = system_matrices(1.0, 2.0, "full")
     first = enclosures.map_enclosures(A, LAM[0] * B, [0.25, 0.5])

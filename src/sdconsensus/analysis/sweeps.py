@@ -215,14 +215,14 @@ def run_chunk(chunk: dict, certification: CertificationSettings | None = None,
     return rows
 
 
-def aggregate(frames, refined=(), soundness_tol=None) -> pd.DataFrame:
+def aggregate(frames, refined=(), soundness_tol=certify.DEFAULT_SOUNDNESS_TOL) -> pd.DataFrame:
     """One sorted table from the chunks' tables, with each configuration's bracket
     (:data:`TABLE_COLUMNS`): the refined one of ``refined`` (frames of
     :data:`BRACKET_COLUMNS`, from :func:`refine_group`) where given, else the chunks'
     own, marked ``refined = no``.  Where the refinement lowered the upper side below the
-    chunk's ``upper_bound``, each row's ``consistent`` is judged again against it (to
-    ``soundness_tol``, default ``BracketSettings.soundness_tol``): consistency is against
-    the best upper bound."""
+    chunk's ``upper_bound``, each row's ``consistent`` is judged again against it
+    (:func:`mode_tables.is_consistent` to ``soundness_tol``): consistency is against the
+    best upper bound."""
     import pandas as pd
 
     df = _chunks(frames)
@@ -235,13 +235,12 @@ def aggregate(frames, refined=(), soundness_tol=None) -> pd.DataFrame:
         by = dict(zip(_keys(r), r.to_dict("records"), strict=True))
         for col in ("lower", "lower_method", "upper", "width", "refined"):
             out[col] = [by[k][col] if k in by else v for k, v in zip(key, out[col], strict=True)]
-        tol = BracketSettings.soundness_tol if soundness_tol is None else soundness_tol
         alpha = pd.to_numeric(out["alpha"], errors="coerce")
         lowered = alpha.notna() & (out["upper"] < pd.to_numeric(out["upper_bound"]))
         out["consistent"] = out["consistent"].astype(object)
-        out.loc[lowered, "consistent"] = [bool(a <= u + tol) for a, u in
-                                          zip(alpha[lowered], out.loc[lowered, "upper"],
-                                              strict=True)]
+        out.loc[lowered, "consistent"] = [
+            certify.is_consistent(float(a), float(u), soundness_tol)
+            for a, u in zip(alpha[lowered], out.loc[lowered, "upper"], strict=True)]
     return out[TABLE_COLUMNS]
 
 
