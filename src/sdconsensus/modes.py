@@ -15,7 +15,8 @@ Time is in seconds throughout; ``h`` is a sampling interval length.
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import expm
+
+from sdconsensus.matexp import expm
 
 #: the paper's protocol (own state used continuously), then the self-sampled protocol
 PAPER_VARIANTS = ("full", "position")

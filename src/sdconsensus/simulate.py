@@ -17,9 +17,9 @@ import dataclasses
 
 import numpy as np
 from scipy import sparse
-from scipy.linalg import expm
 
 from sdconsensus.graphs import weighted_adjacency
+from sdconsensus.matexp import expm
 from sdconsensus.modes import check_variant, mode_parameter, system_matrices
 from sdconsensus.settings import SimulationSettings
 

@@ -122,3 +122,26 @@ def test_a_failing_job_exits_with_one_line(tmp_path, capsys, monkeypatch):
     assert err == [f"sdconsensus: graph failed: ValueError: no such graph (full reason in "
                    f"{tmp_path / 'x.log'})"]
     assert "Traceback" in (tmp_path / "x.log").read_text()
+
+
+def test_a_profiled_job_writes_its_statistics(tmp_path, monkeypatch):
+    """With ``SDCONSENSUS_PROFILE`` set, the job runs under cProfile and its statistics
+    (naming the job function) land in that directory; without it, nothing is written."""
+    import pstats
+
+    calls = []
+
+    def job_under_test(**kw):
+        calls.append(kw)
+
+    monkeypatch.setattr(stages, "job_for", lambda rule: job_under_test)
+    out = tmp_path / "profiles"
+    monkeypatch.delenv(stages.PROFILE_ENV, raising=False)
+    stages.run_job(_smk("graph", tmp_path / "a.log", params={"n": 3}))
+    assert calls == [{"n": 3}] and not out.exists()
+    monkeypatch.setenv(stages.PROFILE_ENV, str(out))
+    stages.run_job(_smk("graph", tmp_path / "b.log", params={"n": 4}))
+    assert calls[-1] == {"n": 4}
+    (prof,) = out.glob("graph.*.prof")
+    names = {func[2] for func in pstats.Stats(str(prof)).stats}
+    assert "job_under_test" in names

@@ -13,8 +13,8 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from scipy.linalg import expm
 
+from sdconsensus.matexp import expm
 from sdconsensus.modes import sampled_generator
 from sdconsensus.settings import SearchSettings
 

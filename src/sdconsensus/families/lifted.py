@@ -25,7 +25,6 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from scipy.linalg import expm
 
 from sdconsensus import domains
 from sdconsensus.engine import (
@@ -35,6 +34,7 @@ from sdconsensus.engine import (
     ConicFamily,
     Layout,
 )
+from sdconsensus.matexp import expm
 from sdconsensus.modes import sampled_generator
 from sdconsensus.settings import CertificationSettings
 

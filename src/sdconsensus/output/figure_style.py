@@ -83,7 +83,8 @@ def layout_problems(fig, tol=1.0):
     and tick labels of one axis that overlap each other, as matplotlib's renderer places
     them (the figure is drawn).  ``tol`` is in pixels at the figure's dpi.
     """
-    fig.canvas.draw()
+    # the layout as a draw places it, without rasterising (savefig draws it again)
+    fig.draw_without_rendering()
     r = fig.canvas.get_renderer()
     W, H = fig.bbox.width, fig.bbox.height
     problems = []

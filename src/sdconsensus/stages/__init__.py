@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import importlib
 import logging
+import os
 import sys
 import traceback
 
@@ -48,6 +49,23 @@ STAGE_OF_RULE = {
     "paper": "paper_jobs", "benchmark": "paper_jobs",
     "check": "check_jobs",
 }
+
+
+#: environment variable naming a directory: each job then writes its cProfile statistics
+#: there as ``<rule>.<pid>.prof`` (a developer's tool, read by ``benchmarks/profile_summary.py``)
+PROFILE_ENV = "SDCONSENSUS_PROFILE"
+
+
+def _profiled(job, kwargs, directory, rule):
+    """Run ``job(**kwargs)`` under cProfile and write its statistics into ``directory``."""
+    import cProfile
+
+    os.makedirs(directory, exist_ok=True)
+    profile = cProfile.Profile()
+    try:
+        profile.runcall(job, **kwargs)
+    finally:
+        profile.dump_stats(os.path.join(directory, f"{rule}.{os.getpid()}.prof"))
 
 
 def job_for(rule: str):
@@ -105,7 +123,13 @@ def run_job(smk):
     """Run the job of the Snakemake job ``smk`` (see the module docstring)."""
     setup_logging(smk.log[0] if smk.log else None)
     try:
-        job_for(smk.rule)(**job_arguments(smk))
+        job = job_for(smk.rule)
+        kwargs = job_arguments(smk)
+        profile_dir = os.environ.get(PROFILE_ENV)
+        if profile_dir:
+            _profiled(job, kwargs, profile_dir, smk.rule)
+        else:
+            job(**kwargs)
     except Exception as exc:
         log.error("job %s failed: %s\n%s", smk.rule, exc, traceback.format_exc())
         sys.stderr.write(f"sdconsensus: {smk.rule} failed: {type(exc).__name__}: {exc} "
