@@ -10,11 +10,13 @@ tests/expected) into a temporary directory (or ``--keep DIR``, kept), runs
 load before the run), the jobs per rule and each rule's summed job time (from Snakemake's
 own start and end stamps in ``.snakemake/metadata``, so a job's interpreter start is
 included), and the wall time in modes of the naive yardstick of ``bench_certify.py``,
-timed before and after the run (the machine's speed drifts by up to a factor of two).
-Then, on the finished run, it dry-runs a few edits of ``config.yaml`` and counts the jobs
-each would rerun, by rule.  Nothing in the checkout is touched.  ``--no-run`` skips the timed run
-(the dry runs then count from nothing done, which is not what an edit reruns; use it only
-to try the script).  The numbers the README quotes come from this command.
+timed before and after the run (the machine's speed drifts by up to a factor of two),
+and Snakemake's own start-up (``snakemake --version``), which depends on the plugins
+installed.  Then, on the finished run, it dry-runs a few edits of ``config.yaml`` and
+counts the jobs each would rerun, by rule.  Nothing in the checkout is touched.
+``--no-run`` skips the timed run (the dry runs then count from nothing done, which is
+not what an edit reruns; use it only to try the script).  The numbers the README quotes
+come from this command.
 """
 
 from __future__ import annotations
@@ -79,6 +81,19 @@ def snakemake(cwd, *args, check=True):
     if check and proc.returncode != 0:
         raise SystemExit(f"snakemake {' '.join(args)} failed:\n{proc.stderr[-2000:]}")
     return proc
+
+
+def snakemake_startup(cwd, repeat=2) -> float:
+    """Seconds ``snakemake --version`` takes (median of ``repeat``): Snakemake's start-up,
+    paid once by the run and included in its wall time.  It loads every installed executor
+    plugin; the SLURM plugin asks ``scontrol show config`` on loading, which waits about
+    9 s where a SLURM client is installed but no controller answers."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        snakemake(cwd, "--version")
+        times.append(time.perf_counter() - t0)
+    return round(sorted(times)[len(times) // 2], 2)
 
 
 def rule_times(cwd) -> dict:
@@ -167,6 +182,7 @@ def main():
             args.keep.mkdir(parents=True)
             tmp = str(args.keep.resolve())
         copy_workflow(pathlib.Path(tmp))
+        report["snakemake_startup_s"] = snakemake_startup(tmp)
         if not args.no_run:
             before = naive_yardstick()
             print(f"running the pipeline with -c{args.cores} in {tmp} ...", file=sys.stderr)
@@ -194,6 +210,8 @@ def main():
               f"{report['jobs']} jobs, {report['job_seconds']} s of job time")
         print(f"naive yardstick (benchmarks/bench_certify.py) {report['naive_s_per_mode']} s a "
               f"mode: the wall time is {report['wall_naive_modes']} naive modes")
+        print(f"Snakemake's start-up (snakemake --version, in the wall time): "
+              f"{report['snakemake_startup_s']} s")
         print(f"{'rule':32s} {'jobs':>5s} {'job s':>8s}")
         for rule, (n, t) in report["rules"].items():
             print(f"{rule:32s} {n:5d} {t:8.1f}")
