@@ -88,12 +88,14 @@ def snakemake_startup(cwd, repeat=2) -> float:
     paid once by the run and included in its wall time.  It loads every installed executor
     plugin; the SLURM plugin asks ``scontrol show config`` on loading, which waits about
     9 s where a SLURM client is installed but no controller answers."""
+    import statistics
+
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         snakemake(cwd, "--version")
         times.append(time.perf_counter() - t0)
-    return round(sorted(times)[len(times) // 2], 2)
+    return round(statistics.median(times), 2)
 
 
 def rule_times(cwd) -> dict:
@@ -210,11 +212,12 @@ def main():
               f"{report['jobs']} jobs, {report['job_seconds']} s of job time")
         print(f"naive yardstick (benchmarks/bench_certify.py) {report['naive_s_per_mode']} s a "
               f"mode: the wall time is {report['wall_naive_modes']} naive modes")
-        print(f"Snakemake's start-up (snakemake --version, in the wall time): "
-              f"{report['snakemake_startup_s']} s")
+
         print(f"{'rule':32s} {'jobs':>5s} {'job s':>8s}")
         for rule, (n, t) in report["rules"].items():
             print(f"{rule:32s} {n:5d} {t:8.1f}")
+    print(f"Snakemake's start-up (snakemake --version, in the wall time): "
+          f"{report['snakemake_startup_s']} s")
     print("\nwhat an edit of config.yaml reruns (dry run after the full run):")
     for name, jobs in report["reruns"].items():
         total = sum(v for k, v in jobs.items() if k != "all")

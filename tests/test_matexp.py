@@ -53,15 +53,46 @@ def test_at_least_as_accurate_as_scipy_on_random_matrices():
 
 @pytest.mark.parametrize("variant", ["full", "position", "self_sampled",
                                      "self_sampled_position"])
-def test_interval_generators_agree_with_scipy(variant):
-    """The matrices the project exponentiates: ``[[A, λB], [0, 0]] h`` over h and λ."""
-    A, B = system_matrices(1.0, 2.0, variant)
-    h = np.linspace(1e-5, 6.0, 97)
-    for lam in (0.05, 1.0, 4.0, 30.0):
-        M = h[:, None, None] * sampled_generator(A, lam * B)
-        E = expm(M)
-        S = np.stack([scipy_expm(m) for m in M])
-        assert relative_errors(E, S).max() < 5e-14
+@pytest.mark.parametrize("kp, kd", [(1.0, 2.0), (100.0, 1.0), (1e3, 1.0), (1e4, 1.0),
+                                    (1e-4, 1e4)])
+def test_interval_generators_match_long_double_taylor(variant, kp, kd):
+    """The matrices the project exponentiates, ``[[A, cB], [0, 0]] h``, over the gains'
+    domain: non-normal at large gains, where scaling by the 1-norm alone would square
+    needlessly often and lose accuracy past the lifted verification's 1e-12 inflation."""
+    A, B = system_matrices(kp, kd, variant)
+    h = np.linspace(1e-4, 1.0, 3 * BATCH_MIN)
+    # at k_d = 10⁴, the domain's end, the generators are stiff (k_d h up to 10⁴) and the
+    # error reaches 8e-13 by every scaling tried: within the 1e-12 but not by much
+    bound = 1e-12 if kd >= 1e4 else 2e-13
+    for c in (-1.0, 0.05, 1.0):
+        M = h[:, None, None] * sampled_generator(A, c * B)
+        ref = np.stack([taylor_reference(m) for m in M])
+        assert relative_errors(expm(M), ref).max() < bound, (kp, kd, c)
+
+
+@pytest.mark.parametrize("b", [1.0, 1e4, 1e8, 1e10])
+def test_strongly_non_normal_triangular_matrices(b):
+    """``e^[[a, b], [0, d]] = [[e^a, b (e^a − e^d)/(a − d)], [0, e^d]]``: the 1-norm grows
+    with b, the exponential's conditioning does not."""
+    a, d = np.linspace(-2.0, 1.5, BATCH_MIN), np.linspace(1.0, -3.0, BATCH_MIN)
+    M = np.zeros((BATCH_MIN, 2, 2))
+    M[:, 0, 0], M[:, 0, 1], M[:, 1, 1] = a, b, d
+    E = expm(M)
+    exact = np.zeros_like(M)
+    exact[:, 0, 0], exact[:, 1, 1] = np.exp(a), np.exp(d)
+    exact[:, 0, 1] = b * (np.exp(a) - np.exp(d)) / (a - d)
+    assert relative_errors(E, exact).max() < 1e-14
+
+
+def test_each_matrix_is_scaled_on_its_own():
+    """A matrix's exponential does not depend on the other matrices of its stack."""
+    rng = np.random.default_rng(5)
+    small = rng.normal(size=(BATCH_MIN, 3, 3)) * 1e-2
+    large = rng.normal(size=(1, 3, 3)) * 30.0
+    alone = expm(small)
+    together = expm(np.concatenate([small, large]))
+    assert np.array_equal(together[:BATCH_MIN], alone)
+    assert relative_errors(together[BATCH_MIN], taylor_reference(large[0])) < 1e-11
 
 
 def test_closed_forms():
@@ -116,8 +147,19 @@ def test_not_square(bad):
         expm(bad)
 
 
-def test_not_finite():
-    M = np.zeros((BATCH_MIN, 2, 2))
-    M[3, 0, 0] = np.nan
+@pytest.mark.parametrize("count", [1, BATCH_MIN])
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_not_finite(count, bad):
+    """Refused on both paths (SciPy's would return NaN)."""
+    M = np.zeros((count, 2, 2))
+    M[count - 1, 0, 0] = bad
     with pytest.raises(ValueError, match="finite"):
         expm(M)
+
+
+def test_overflowing_norms_and_complex_input():
+    M = np.full((BATCH_MIN, 2, 2), 1e308)
+    with pytest.raises(ValueError, match="overflow"):
+        expm(M)
+    with pytest.raises(TypeError, match="real"):
+        expm(np.eye(2) * 1j)

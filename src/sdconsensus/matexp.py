@@ -1,30 +1,42 @@
 """Matrix exponentials of stacks of small matrices.
 
-``scipy.linalg.expm`` takes a stack, but treats its matrices one at a time in Python (about
-10 µs each for 4 × 4), and the lifted verification, the bounds' grids and the interval maps
-ask for tens to thousands at once.  :func:`expm` evaluates a stack in one pass: Higham's
-scaling and squaring with the [13/13] Padé approximant (N. J. Higham, *The scaling and
-squaring method for the matrix exponential revisited*, SIAM J. Matrix Anal. Appl. 26,
-2005), every matrix scaled by its own power of two.  The [13/13] approximant is used
-at every norm: on a matrix scaled below θ₁₃ its backward error is below the unit roundoff
-(the paper's Table 2.3), which holds *a fortiori* for smaller norms, so the lower-degree
-approximants the paper adds for speed are not needed for accuracy.  Small stacks go to
-SciPy, which is faster there.
+``scipy.linalg.expm`` takes a stack, but treats its matrices one at a time in Python, and
+the lifted verification, the bounds' grids and the interval maps ask for tens to
+thousands at once.  :func:`expm` evaluates a stack in one pass: scaling and squaring with
+the [13/13] Padé approximant, each matrix scaled by its own power of two, the power chosen
+as in Al-Mohy and Higham (*A new scaling and squaring algorithm for the matrix
+exponential*, SIAM J. Matrix Anal. Appl. 31, 2009): from ``η = min(max(d₆, d₈),
+max(d₈, d₁₀))``, ``d_k = ‖M^k‖₁^{1/k}`` (computed exactly, the matrices being small), and
+not from ``‖M‖₁``, which for a non-normal matrix such as the interval generators
+``[[A h, B_d h], [0, 0]]`` at large gains can exceed ``η`` by orders of magnitude; every
+needless squaring costs accuracy.  The power is then raised where the Padé error's
+leading term, bounded with ``‖|M|^{27}‖₁``, would exceed the unit roundoff (the paper's
+``ℓ``).  The [13/13] approximant is used at every norm: below θ₁₃ its backward error is
+below the unit roundoff, so the lower degrees the paper adds for speed are not needed for
+accuracy.  Stacks of fewer than :data:`BATCH_MIN` matrices go to SciPy (the same method,
+faster there).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from scipy.linalg import expm as _scipy_expm
 
 #: stacks of at least this many matrices are evaluated in one pass
 BATCH_MIN = 8
-#: the [13/13] Padé coefficients b_0..b_13 (Higham 2005, eq. 2.8's numerators)
+#: the [13/13] Padé coefficients b_0..b_13 (numerator of the approximant)
 _B13 = (64764752532480000.0, 32382376266240000.0, 7771770303897600.0, 1187353796428800.0,
         129060195264000.0, 10559470521600.0, 670442572800.0, 33522128640.0, 1323241920.0,
         40840800.0, 960960.0, 16380.0, 182.0, 1.0)
-#: the largest 1-norm at which the [13/13] approximant's backward error is below 2⁻⁵³
-THETA_13 = 5.371920351148152
+#: the bound on ``η`` below which the [13/13] approximant's backward error is below 2⁻⁵³
+#: (Al-Mohy and Higham 2009, Table 3.1)
+THETA_13 = 4.25
+#: ``1/|c₂₇|``, the leading coefficient of the [13/13] approximant's error series:
+#: ``(2m)! (2m+1)! / (m!)²`` at m = 13
+_PADE_ERROR_RECIP = math.factorial(26) * math.factorial(27) / math.factorial(13) ** 2
+_UNIT_ROUNDOFF = 2.0 ** -53
 
 
 def expm(M):
@@ -37,32 +49,77 @@ def expm(M):
 
     Returns
     -------
-    ndarray, the shape of ``M``
+    ndarray of float, the shape of ``M``
+
+    Raises
+    ------
+    TypeError
+        For complex input (the project's matrices are real).
+    ValueError
+        For matrices that are not square, an entry that is not finite, or norms that
+        overflow.
     """
+    if np.iscomplexobj(M):
+        raise TypeError("expm: real matrices only")
     M = np.asarray(M, dtype=float)
     if M.ndim < 2 or M.shape[-1] != M.shape[-2]:
         raise ValueError(f"expm: need square matrices, got shape {M.shape}")
+    if not np.all(np.isfinite(M)):
+        raise ValueError("expm: the matrices must have finite entries")
     if M.ndim == 2 or M.size // (M.shape[-1] ** 2 or 1) < BATCH_MIN:
         return _scipy_expm(M)
     shape = M.shape
     return _pade13_stack(M.reshape(-1, shape[-2], shape[-1])).reshape(shape)
 
 
+def _norm1(X):
+    """1-norms (largest column sums) of a stack, shape (N,)."""
+    return np.abs(X).sum(axis=-2).max(axis=-1)
+
+
+def _squarings(M, A2, A4, A6):
+    """Each matrix's power of two ``s`` (see the module docstring), shape (N,) of int."""
+    norm = _norm1(M)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        d6 = _norm1(A6) ** (1 / 6)
+        d8 = _norm1(A4 @ A4) ** (1 / 8)
+        d10 = _norm1(A4 @ A6) ** (1 / 10)
+        # a power that overflows (inf or nan) falls back to the norm itself
+        eta = np.fmin(np.fmin(np.fmax(d6, d8), np.fmax(d8, d10)), norm)
+        s = np.maximum(0.0, np.ceil(np.log2(eta / THETA_13)))
+    s = np.where(eta > 0, s, 0.0).astype(int)
+    # ℓ: more squarings where the error series' leading term would exceed the roundoff
+    A = np.abs(M * np.ldexp(1.0, -s)[:, None, None])
+    w = np.ones((M.shape[0], 1, M.shape[-1]))
+    for _ in range(27):
+        w = w @ A
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        alpha = w.max(axis=(-2, -1)) / (_norm1(A) * _PADE_ERROR_RECIP)
+        ell = np.ceil(np.log2(alpha / _UNIT_ROUNDOFF) / 26.0)
+    ell = np.where(np.isfinite(ell) & (ell > 0), ell, 0.0).astype(int)
+    return s + ell
+
+
 def _pade13_stack(M):
     """``e^M`` for a stack ``M`` of shape (N, n, n) (see the module docstring)."""
     n = M.shape[-1]
-    norm = np.abs(M).sum(axis=-2).max(axis=-1)
-    if not np.all(np.isfinite(norm)):
-        raise ValueError("expm: the matrices must have finite entries")
-    with np.errstate(divide="ignore"):
-        s = np.maximum(0, np.ceil(np.log2(norm / THETA_13))).astype(int)
-    s[norm == 0] = 0
-    A = M * np.ldexp(1.0, -s)[:, None, None]
+    with np.errstate(over="ignore"):
+        if not np.all(np.isfinite(_norm1(M))):
+            raise ValueError("expm: the matrices' norms overflow")
+    with np.errstate(over="ignore", invalid="ignore"):  # overflowing powers: formed again
+        A2 = M @ M
+        A4 = A2 @ A2
+        A6 = A4 @ A2
+    s = _squarings(M, A2, A4, A6)
+    # scaling by powers of two is exact: the powers of the scaled matrix are these, scaled
+    scale = np.ldexp(1.0, -s)[:, None, None]
+    A, A2, A4, A6 = M * scale, A2 * scale ** 2, A4 * scale ** 4, A6 * scale ** 6
+    if not np.all(np.isfinite(A6)):  # the unscaled powers overflowed
+        A2 = A @ A
+        A4 = A2 @ A2
+        A6 = A4 @ A2
     b = [c / _B13[0] for c in _B13]  # V's constant term 1: e^0 = I exactly
     eye = np.eye(n)
-    A2 = A @ A
-    A4 = A2 @ A2
-    A6 = A4 @ A2
     U = A @ (A6 @ (b[13] * A6 + b[11] * A4 + b[9] * A2)
              + b[7] * A6 + b[5] * A4 + b[3] * A2 + b[1] * eye)
     V = A6 @ (b[12] * A6 + b[10] * A4 + b[8] * A2) + b[6] * A6 + b[4] * A4 + b[2] * A2 \
