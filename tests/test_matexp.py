@@ -118,11 +118,12 @@ def test_closed_forms():
 
 
 def test_small_stacks_and_shapes():
+    assert BATCH_MIN <= 4 * 6
     rng = np.random.default_rng(3)
-    M = rng.normal(size=(2, 5, 3, 3))  # 10 matrices: the stacked path, shape kept
+    M = rng.normal(size=(4, 6, 3, 3))  # 24 matrices: the stacked path, shape kept
     E = expm(M)
     assert E.shape == M.shape
-    for idx in np.ndindex(2, 5):
+    for idx in np.ndindex(4, 6):
         assert relative_errors(E[idx], taylor_reference(M[idx])) < 1e-14
     one = rng.normal(size=(3, 3))
     assert np.array_equal(expm(one), scipy_expm(one))  # a single matrix: SciPy's
@@ -135,7 +136,7 @@ def test_scaling_boundary():
     base = np.array([[0.3, 1.0], [-0.7, -0.2]])
     base = base / np.abs(base).sum(axis=0).max()
     norms = np.array([THETA_13 * (1 - 1e-12), THETA_13 * (1 + 1e-12), 40.0, 700.0])
-    M = np.repeat(norms, 2)[:, None, None] * base
+    M = np.repeat(norms, BATCH_MIN // 4 + 1)[:, None, None] * base
     E = expm(M)
     ref = np.stack([taylor_reference(m) for m in M])
     assert relative_errors(E, ref).max() < 1e-12

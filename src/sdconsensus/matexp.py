@@ -24,8 +24,9 @@ import math
 import numpy as np
 from scipy.linalg import expm as _scipy_expm
 
-#: stacks of at least this many matrices are evaluated in one pass
-BATCH_MIN = 8
+#: stacks of at least this many matrices are evaluated in one pass (SciPy is faster below:
+#: 4 × 4 matrices, `benchmarks/bench_matexp.py`)
+BATCH_MIN = 20
 #: the [13/13] Padé coefficients b_0..b_13 (numerator of the approximant)
 _B13 = (64764752532480000.0, 32382376266240000.0, 7771770303897600.0, 1187353796428800.0,
         129060195264000.0, 10559470521600.0, 670442572800.0, 33522128640.0, 1323241920.0,
@@ -90,10 +91,12 @@ def _squarings(M, A2, A4, A6):
     s = np.where(eta > 0, s, 0.0).astype(int)
     # ℓ: more squarings where the error series' leading term would exceed the roundoff
     A = np.abs(M * np.ldexp(1.0, -s)[:, None, None])
-    w = np.ones((M.shape[0], 1, M.shape[-1]))
-    for _ in range(27):
-        w = w @ A
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        # ‖|A|^27‖₁ = max of 1ᵀ|A|^27 (|A| ≥ 0), with 27 = 1 + 2 + 8 + 16
+        w = np.ones((M.shape[0], 1, M.shape[-1])) @ A
+        P2 = A @ A
+        P8 = (P2 @ P2) @ (P2 @ P2)
+        w = ((w @ P2) @ P8) @ (P8 @ P8)
         alpha = w.max(axis=(-2, -1)) / (_norm1(A) * _PADE_ERROR_RECIP)
         ell = np.ceil(np.log2(alpha / _UNIT_ROUNDOFF) / 26.0)
     ell = np.where(np.isfinite(ell) & (ell > 0), ell, 0.0).astype(int)
