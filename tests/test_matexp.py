@@ -1,10 +1,13 @@
 """The stacked matrix exponential against an independent long-double Taylor series,
 SciPy's, and closed forms."""
 
+import math
+
 import numpy as np
 import pytest
 from scipy.linalg import expm as scipy_expm
 
+from sdconsensus import matexp
 from sdconsensus.matexp import BATCH_MIN, THETA_13, expm
 from sdconsensus.modes import sampled_generator, system_matrices
 
@@ -101,7 +104,7 @@ def test_closed_forms():
     N = np.zeros((h.size, 2, 2))
     N[:, 0, 1] = h
     E = expm(N)
-    # each squaring of the scaled matrix may add an ulp (h = 50 takes four)
+    # within a few ulps (η = 0 for a nilpotent matrix: no squaring at all)
     np.testing.assert_allclose(E[:, 0, 0], 1.0, rtol=0, atol=1e-14)
     np.testing.assert_allclose(E[:, 0, 1], h, rtol=1e-14, atol=0)
     assert np.all(E[:, 1, 0] == 0)
@@ -132,7 +135,8 @@ def test_small_stacks_and_shapes():
 
 
 def test_scaling_boundary():
-    """Norms on either side of θ₁₃ (no scaling, one squaring) and far above it."""
+    """Matrices of 1-norm on either side of 5.37 (Higham 2005's θ₁₃; η, which decides
+    here, lies below) and far above it, against the long-double reference."""
     base = np.array([[0.3, 1.0], [-0.7, -0.2]])
     base = base / np.abs(base).sum(axis=0).max()
     norms = np.array([THETA_13 * (1 - 1e-12), THETA_13 * (1 + 1e-12), 40.0, 700.0])
@@ -164,3 +168,89 @@ def test_overflowing_norms_and_complex_input():
         expm(M)
     with pytest.raises(TypeError, match="real"):
         expm(np.eye(2) * 1j)
+
+
+def reference_squarings(m):
+    """The power of two of Al-Mohy and Higham (2009) for one matrix, from its definition:
+    η = min(max(d₆, d₈), max(d₈, d₁₀)), ``d_k = ‖m^k‖₁^{1/k}``, ``s = ⌈log₂(η/θ₁₃)⌉₊``,
+    then ``ℓ = ⌈log₂(|c₂₇| ‖|m 2^{−s}|^{27}‖₁ / (u ‖m 2^{−s}‖₁)) / 26⌉₊``."""
+    norm1 = lambda x: float(np.abs(x).sum(axis=0).max())  # noqa: E731
+    d = {k: norm1(np.linalg.matrix_power(m, k)) ** (1 / k) for k in (6, 8, 10)}
+    eta = min(max(d[6], d[8]), max(d[8], d[10]))
+    s = max(0, math.ceil(math.log2(eta / THETA_13))) if eta > 0 else 0
+    a = np.abs(m) * 2.0 ** -s
+    c27 = math.factorial(13) ** 2 / (math.factorial(26) * math.factorial(27))
+    alpha = c27 * norm1(np.linalg.matrix_power(a, 27)) / norm1(a)
+    return s + max(0, math.ceil(math.log2(alpha / 2.0 ** -53) / 26))
+
+
+def test_the_power_of_two_is_the_papers():
+    """Each matrix's power of two against its definition, on matrices where η is far below
+    the norm (non-normal), where ℓ adds squarings, and on normal ones."""
+    rng = np.random.default_rng(9)
+    mats = [rng.normal(size=(4, 4)) * 10.0 for _ in range(12)]
+    mats += [np.array([[1.0, b], [0.0, -1.0]]) for b in (1e3, 1e6, 1e9)]
+    mats += [np.array([[-1.0, b], [0.0, -1.01]]) for b in (1e2, 1e4)]
+    mats += [np.diag([x, -0.5 * x]) for x in (1e-3, 3.0, 300.0)]
+    M = np.zeros((len(mats), 4, 4))
+    for i, m in enumerate(mats):
+        M[i, :m.shape[0], :m.shape[1]] = m
+    A2 = M @ M
+    A4 = A2 @ A2
+    got = matexp._squarings(M, A2, A4, A4 @ A2)
+    want = [reference_squarings(m) for m in M]
+    assert list(got) == want
+    assert any(w > reference_squarings_without_ell(m) for w, m in zip(want, M, strict=True))
+
+
+def reference_squarings_without_ell(m):
+    norm1 = lambda x: float(np.abs(x).sum(axis=0).max())  # noqa: E731
+    d = {k: norm1(np.linalg.matrix_power(m, k)) ** (1 / k) for k in (6, 8, 10)}
+    eta = min(max(d[6], d[8]), max(d[8], d[10]))
+    return max(0, math.ceil(math.log2(eta / THETA_13))) if eta > 0 else 0
+
+
+@pytest.mark.parametrize("x, s", [(THETA_13 * (1 - 1e-12), 0), (THETA_13 * (1 + 1e-12), 1),
+                                  (THETA_13 * 48.0, 6)])
+def test_scaling_of_normal_matrices_at_theta(x, s):
+    """A diagonal matrix of spectral radius x is squared ⌈log₂(x/θ₁₃)⌉ times."""
+    M = np.repeat(np.diag([x, -0.5 * x])[None], BATCH_MIN, axis=0)
+    A2 = M @ M
+    A4 = A2 @ A2
+    assert set(matexp._squarings(M, A2, A4, A4 @ A2)) == {s}
+    # exp is conditioned like x at x: each squaring doubles the relative error
+    np.testing.assert_allclose(expm(M)[0], np.diag(np.exp([x, -0.5 * x])), rtol=1e-13)
+
+
+def test_a_singular_denominator_fails_no_other_matrix(monkeypatch):
+    """Where the batched solve fails, every other matrix gets its batched result and the
+    failing one SciPy's."""
+    rng = np.random.default_rng(2)
+    M = rng.normal(size=(BATCH_MIN + 4, 3, 3))
+    expected = expm(M)
+    real_solve = np.linalg.solve
+    bad = M[5].copy()
+
+    def solve(Q, P):
+        if Q.ndim == 3:
+            raise np.linalg.LinAlgError("Singular matrix")
+        return real_solve(Q, P)
+
+    monkeypatch.setattr(matexp.np.linalg, "solve", solve)
+    calls = []
+    monkeypatch.setattr(matexp, "_scipy_expm", lambda m: calls.append(m) or scipy_expm(m))
+    # one matrix's own solve fails too
+    one = matexp._solve_one_by_one
+    def fail_at_five(Mi, Q, P, s):
+        def solve_i(Qi, Pi):
+            if np.array_equal(Qi, Q[5]):
+                raise np.linalg.LinAlgError("Singular matrix")
+            return real_solve(Qi, Pi)
+        monkeypatch.setattr(matexp.np.linalg, "solve", solve_i)
+        return one(Mi, Q, P, s)
+    monkeypatch.setattr(matexp, "_solve_one_by_one", fail_at_five)
+    got = expm(M)
+    others = [i for i in range(M.shape[0]) if i != 5]
+    assert np.array_equal(got[others], expected[others])
+    assert len(calls) == 1 and np.array_equal(calls[0], bad)
+    np.testing.assert_allclose(got[5], scipy_expm(bad), rtol=1e-13)

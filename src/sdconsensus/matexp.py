@@ -82,13 +82,14 @@ def _squarings(M, A2, A4, A6):
     """Each matrix's power of two ``s`` (see the module docstring), shape (N,) of int."""
     norm = _norm1(M)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        d6 = _norm1(A6) ** (1 / 6)
-        d8 = _norm1(A4 @ A4) ** (1 / 8)
-        d10 = _norm1(A4 @ A6) ** (1 / 10)
-        # a power that overflows (inf or nan) falls back to the norm itself
+        # a power that overflows (inf, or nan from inf − inf) counts as inf, so that
+        # η falls back to the norm itself
+        d6, d8, d10 = (np.nan_to_num(_norm1(P) ** (1 / k), nan=np.inf)
+                       for P, k in ((A6, 6), (A4 @ A4, 8), (A4 @ A6, 10)))
         eta = np.fmin(np.fmin(np.fmax(d6, d8), np.fmax(d8, d10)), norm)
-        s = np.maximum(0.0, np.ceil(np.log2(eta / THETA_13)))
-    s = np.where(eta > 0, s, 0.0).astype(int)
+        s = np.where(eta > 0, np.maximum(0.0, np.ceil(np.log2(eta / THETA_13))), 0.0)
+        by_norm = np.where(norm > 0, np.maximum(0.0, np.ceil(np.log2(norm / THETA_13))), 0.0)
+    s = s.astype(int)
     # ℓ: more squarings where the error series' leading term would exceed the roundoff
     A = np.abs(M * np.ldexp(1.0, -s)[:, None, None])
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -99,8 +100,10 @@ def _squarings(M, A2, A4, A6):
         w = ((w @ P2) @ P8) @ (P8 @ P8)
         alpha = w.max(axis=(-2, -1)) / (_norm1(A) * _PADE_ERROR_RECIP)
         ell = np.ceil(np.log2(alpha / _UNIT_ROUNDOFF) / 26.0)
-    ell = np.where(np.isfinite(ell) & (ell > 0), ell, 0.0).astype(int)
-    return s + ell
+    # |A|^27 overflowed (α = inf): ℓ is unknown but large; scale by the norm, as Higham
+    # (2005) does.  α = nan only for A = 0, which needs no squaring
+    out = np.where(np.isfinite(ell), s + np.maximum(ell, 0.0), np.fmax(s, by_norm))
+    return np.where(np.isnan(ell), s, out).astype(int)
 
 
 def _pade13_stack(M):
@@ -127,8 +130,25 @@ def _pade13_stack(M):
              + b[7] * A6 + b[5] * A4 + b[3] * A2 + b[1] * eye)
     V = A6 @ (b[12] * A6 + b[10] * A4 + b[8] * A2) + b[6] * A6 + b[4] * A4 + b[2] * A2 \
         + b[0] * eye
-    R = np.linalg.solve(V - U, V + U)
+    try:
+        R = np.linalg.solve(V - U, V + U)
+    except np.linalg.LinAlgError:
+        R, s = _solve_one_by_one(M, V - U, V + U, s)
     for k in range(int(s.max(initial=0))):
         more = s > k
         R[more] = R[more] @ R[more]
     return R
+
+
+def _solve_one_by_one(M, Q, P, s):
+    """``Q⁻¹P`` matrix by matrix, after a denominator ``Q`` singular in floating point
+    failed the batched solve: the other matrices get the same result as in the batch, the
+    singular ones SciPy's ``e^M`` (and no squaring, ``s = 0``)."""
+    R = np.empty_like(P)
+    s = s.copy()
+    for i in range(M.shape[0]):
+        try:
+            R[i] = np.linalg.solve(Q[i], P[i])
+        except np.linalg.LinAlgError:
+            R[i], s[i] = _scipy_expm(M[i]), 0
+    return R, s
