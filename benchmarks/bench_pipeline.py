@@ -212,7 +212,6 @@ def main():
               f"{report['jobs']} jobs, {report['job_seconds']} s of job time")
         print(f"naive yardstick (benchmarks/bench_certify.py) {report['naive_s_per_mode']} s a "
               f"mode: the wall time is {report['wall_naive_modes']} naive modes")
-
         print(f"{'rule':32s} {'jobs':>5s} {'job s':>8s}")
         for rule, (n, t) in report["rules"].items():
             print(f"{rule:32s} {n:5d} {t:8.1f}")

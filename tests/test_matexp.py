@@ -170,14 +170,16 @@ def test_overflowing_norms_and_complex_input():
         expm(np.eye(2) * 1j)
 
 
-def reference_squarings(m):
+def reference_squarings(m, with_ell=True):
     """The power of two of Al-Mohy and Higham (2009) for one matrix, from its definition:
     η = min(max(d₆, d₈), max(d₈, d₁₀)), ``d_k = ‖m^k‖₁^{1/k}``, ``s = ⌈log₂(η/θ₁₃)⌉₊``,
-    then ``ℓ = ⌈log₂(|c₂₇| ‖|m 2^{−s}|^{27}‖₁ / (u ‖m 2^{−s}‖₁)) / 26⌉₊``."""
+    then (``with_ell``) ``ℓ = ⌈log₂(|c₂₇| ‖|m 2^{−s}|^{27}‖₁ / (u ‖m 2^{−s}‖₁)) / 26⌉₊``."""
     norm1 = lambda x: float(np.abs(x).sum(axis=0).max())  # noqa: E731
     d = {k: norm1(np.linalg.matrix_power(m, k)) ** (1 / k) for k in (6, 8, 10)}
     eta = min(max(d[6], d[8]), max(d[8], d[10]))
     s = max(0, math.ceil(math.log2(eta / THETA_13))) if eta > 0 else 0
+    if not with_ell:
+        return s
     a = np.abs(m) * 2.0 ** -s
     c27 = math.factorial(13) ** 2 / (math.factorial(26) * math.factorial(27))
     alpha = c27 * norm1(np.linalg.matrix_power(a, 27)) / norm1(a)
@@ -197,17 +199,11 @@ def test_the_power_of_two_is_the_papers():
         M[i, :m.shape[0], :m.shape[1]] = m
     A2 = M @ M
     A4 = A2 @ A2
-    got = matexp._squarings(M, A2, A4, A4 @ A2)
+    got = matexp._squarings(M, matexp._norm1(M), A2, A4, A4 @ A2)
     want = [reference_squarings(m) for m in M]
     assert list(got) == want
-    assert any(w > reference_squarings_without_ell(m) for w, m in zip(want, M, strict=True))
-
-
-def reference_squarings_without_ell(m):
-    norm1 = lambda x: float(np.abs(x).sum(axis=0).max())  # noqa: E731
-    d = {k: norm1(np.linalg.matrix_power(m, k)) ** (1 / k) for k in (6, 8, 10)}
-    eta = min(max(d[6], d[8]), max(d[8], d[10]))
-    return max(0, math.ceil(math.log2(eta / THETA_13))) if eta > 0 else 0
+    assert any(w > reference_squarings(m, with_ell=False)
+               for w, m in zip(want, M, strict=True))
 
 
 @pytest.mark.parametrize("x, s", [(THETA_13 * (1 - 1e-12), 0), (THETA_13 * (1 + 1e-12), 1),
@@ -217,7 +213,7 @@ def test_scaling_of_normal_matrices_at_theta(x, s):
     M = np.repeat(np.diag([x, -0.5 * x])[None], BATCH_MIN, axis=0)
     A2 = M @ M
     A4 = A2 @ A2
-    assert set(matexp._squarings(M, A2, A4, A4 @ A2)) == {s}
+    assert set(matexp._squarings(M, matexp._norm1(M), A2, A4, A4 @ A2)) == {s}
     # exp is conditioned like x at x: each squaring doubles the relative error
     np.testing.assert_allclose(expm(M)[0], np.diag(np.exp([x, -0.5 * x])), rtol=1e-13)
 
@@ -232,23 +228,22 @@ def test_a_singular_denominator_fails_no_other_matrix(monkeypatch):
     bad = M[5].copy()
 
     def solve(Q, P):
-        if Q.ndim == 3:
+        # the batched solve fails, and so does matrix 5's own
+        if Q.ndim == 3 or np.array_equal(Q, failing.get("Q")):
             raise np.linalg.LinAlgError("Singular matrix")
         return real_solve(Q, P)
 
-    monkeypatch.setattr(matexp.np.linalg, "solve", solve)
     calls = []
     monkeypatch.setattr(matexp, "_scipy_expm", lambda m: calls.append(m) or scipy_expm(m))
-    # one matrix's own solve fails too
-    one = matexp._solve_one_by_one
-    def fail_at_five(Mi, Q, P, s):
-        def solve_i(Qi, Pi):
-            if np.array_equal(Qi, Q[5]):
-                raise np.linalg.LinAlgError("Singular matrix")
-            return real_solve(Qi, Pi)
-        monkeypatch.setattr(matexp.np.linalg, "solve", solve_i)
-        return one(Mi, Q, P, s)
-    monkeypatch.setattr(matexp, "_solve_one_by_one", fail_at_five)
+    failing = {}  # the denominator of matrix 5, taken as the one-by-one solve starts
+
+    def one_by_one(Mi, Q, P, s):
+        failing["Q"] = Q[5]
+        return real_one_by_one(Mi, Q, P, s)
+
+    real_one_by_one = matexp._solve_one_by_one
+    monkeypatch.setattr(matexp, "_solve_one_by_one", one_by_one)
+    monkeypatch.setattr(matexp.np.linalg, "solve", solve)
     got = expm(M)
     others = [i for i in range(M.shape[0]) if i != 5]
     assert np.array_equal(got[others], expected[others])

@@ -78,9 +78,9 @@ def _norm1(X):
     return np.abs(X).sum(axis=-2).max(axis=-1)
 
 
-def _squarings(M, A2, A4, A6):
-    """Each matrix's power of two ``s`` (see the module docstring), shape (N,) of int."""
-    norm = _norm1(M)
+def _squarings(M, norm, A2, A4, A6):
+    """Each matrix's power of two ``s`` (see the module docstring), shape (N,) of int;
+    ``norm`` holds the matrices' 1-norms."""
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         # a power that overflows (inf, or nan from inf − inf) counts as inf, so that
         # η falls back to the norm itself
@@ -110,13 +110,14 @@ def _pade13_stack(M):
     """``e^M`` for a stack ``M`` of shape (N, n, n) (see the module docstring)."""
     n = M.shape[-1]
     with np.errstate(over="ignore"):
-        if not np.all(np.isfinite(_norm1(M))):
-            raise ValueError("expm: the matrices' norms overflow")
+        norm = _norm1(M)
+    if not np.all(np.isfinite(norm)):
+        raise ValueError("expm: the matrices' norms overflow")
     with np.errstate(over="ignore", invalid="ignore"):  # overflowing powers: formed again
         A2 = M @ M
         A4 = A2 @ A2
         A6 = A4 @ A2
-    s = _squarings(M, A2, A4, A6)
+    s = _squarings(M, norm, A2, A4, A6)
     # scaling by powers of two is exact: the powers of the scaled matrix are these, scaled
     scale = np.ldexp(1.0, -s)[:, None, None]
     A, A2, A4, A6 = M * scale, A2 * scale ** 2, A4 * scale ** 4, A6 * scale ** 6
