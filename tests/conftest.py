@@ -115,12 +115,12 @@ def paper_tables(tmp_path_factory):
         bound_jobs.bounds(graph_json=str(d / "paper.json"), table=b, kp=[1.0], kd=[2.0],
                           tau_bar=[1.0], search=SearchSettings(), graph="paper", variant=variant)
         bnds.append(b)
-        for method in PAPER_TABLE_METHODS:
-            c = str(d / f"cert_{variant}_{method}.csv")
-            certify_jobs.certify(graph_json=str(d / "paper.json"), table=c, variant=variant,
-                                 method=method, kp=[1.0], kd=[2.0], tau_bar=[1.0],
-                                 certification=CertificationSettings(), graph="paper")
-            certs.append(c)
+        tables = [str(d / f"cert_{variant}_{method}.csv") for method in PAPER_TABLE_METHODS]
+        certify_jobs.certify(graph_json=str(d / "paper.json"), tables=tables, variant=variant,
+                             methods=list(PAPER_TABLE_METHODS), kp=[1.0], kd=[2.0],
+                             tau_bar=[1.0], certification=CertificationSettings(),
+                             graph="paper")
+        certs += tables
     table_jobs.tables(certificates=certs, bounds=bnds, modes=table_paths(d, "modes"),
                       network=table_paths(d, "certificates"),
                       brackets=table_paths(d, "brackets"),

@@ -144,10 +144,11 @@ def test_each_configuration_gets_one_bracket_over_its_methods():
     assert pd.isna(at3["lower"]) and at3["upper"] == -0.1 and pd.isna(at3["width"])
 
 
-def test_refinement_groups_and_the_refined_brackets_in_the_table():
-    """A group is one chunk, with every method; the aggregate takes a group's refined
-    bracket by the configuration's exact values (a k_p of twelve digits included) and
-    leaves the cheap one, marked ``no``, where no refined bracket is given."""
+def test_chunks_hold_every_method_and_the_refined_brackets_in_the_table():
+    """A chunk holds every method of its configurations (so that it refines their one
+    bracket); the aggregate takes a chunk's refined bracket by the configuration's exact
+    values (a k_p of twelve digits included) and leaves the cheap one, marked ``no``,
+    where no refined bracket is given."""
     import pandas as pd
 
     sw = sweeps.resolve({"kp": [1.0, 0.396850262992], "kd": [2.0], "methods": ["derived",
@@ -155,10 +156,9 @@ def test_refinement_groups_and_the_refined_brackets_in_the_table():
                         {"graphs": ["paper"], "kp": [1.0], "kd": [2.0], "tau_bar": [1.0],
                          "variants": ["full"], "methods": ["derived"]})
     chunks = sweeps.chunks("s", sw)
-    groups = sweeps.groups(chunks)
-    assert len(chunks) == 2 and len(groups) == 2
-    assert all(v == [g] and chunks[g]["methods"] == ["derived", "lifted"]
-               for g, v in groups.items())
+    assert len(chunks) == 2
+    assert all(c["methods"] == ["derived", "lifted"] and c["kd"] == [2.0]
+               for c in chunks.values())
 
     def row(method, kp, alpha):
         return dict({c: None for c in sweeps.COLUMNS}, sweep="s", graph="paper",
@@ -214,5 +214,5 @@ def test_a_large_graph_is_not_refined_mode_by_mode():
     row = dict({c: None for c in sweeps.COLUMNS}, sweep="s", graph=spec, variant="full",
                method="derived", tau_bar=1.0, kp=1.0, kd=2.0, h_min=0.0, alpha=0.18,
                upper_bound=0.34, valid=True, consistent=True)
-    out = sweeps.refine_group([pd.DataFrame([row])])
+    out = sweeps.refine_chunk(pd.DataFrame([row]))
     assert list(out["refined"]) == ["large"] and out["lower"].iloc[0] == 0.18

@@ -4,6 +4,7 @@ of a run."""
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from sdconsensus import asynchronous as asy
 from sdconsensus import graphs
@@ -68,3 +69,20 @@ def test_experiment_attempts_the_certificate_only_on_small_graphs():
     sync = asy.periodic_schedule_rate(adj, 1.0, 2.0, "position", [np.array([0.0])] * 4, 1.0)
     assert exp["slowest_schedule_rate"] <= sync["disagreement_rate"] + 1e-9
     assert 0 < exp["slowest_schedule_period"] <= 4.0
+
+
+def test_experiment_reports_every_certificate_solve():
+    """A certificate search takes seconds a solve on six agents: each solve is one progress
+    line, and the largest α the lines call certified is the experiment's certificate."""
+    adj = graphs.from_spec("path:3").adjacency
+    s = AsyncSettings(laws=("uniform",), runs=1, horizon=10.0, bound_starts=0, tol=1e-2)
+    lines = []
+    exp = asy.async_experiment(adj, "position", s, spec="path:3", progress=lines.append)
+    assert exp["certified_attempted"] and exp["certified"] is not None
+    solves = [ln for ln in lines if ln.startswith("  alpha=")]
+    assert len(solves) >= 2  # started below the slowest schedule, bracketed to 1e-2
+    certified = [float(ln.split("=")[1].split(":")[0]) for ln in solves
+                 if ": certified" in ln]
+    assert max(certified) == pytest.approx(exp["certified"], abs=5e-7)
+    assert any("not certified" in ln for ln in solves)
+    assert lines[-1].startswith("certificate: ") and lines.index(solves[-1]) == len(lines) - 2

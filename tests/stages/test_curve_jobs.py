@@ -23,11 +23,11 @@ def curves(tmp_path):
                      graph="paper")
     g = str(tmp_path / "g.json")
     paths = {k: str(tmp_path / f"{k}.csv") for k in ("lam", "tau", "lam_bound", "tau_bound")}
-    curve_jobs.curve_lambda(table=paths["lam"], kp=1.0, kd=2.0, tau_bar=1.0, points=3,
-                            certification=CERT, variant="full", method="derived")
-    curve_jobs.curve_tau(graph_json=g, table=paths["tau"], kp=1.0, kd=2.0,
-                         tau_bars=[0.5, 1.0], certification=CERT, n_grid=50, variant="full",
-                         method="derived")
+    curve_jobs.curve_lambda(tables=[paths["lam"]], kp=1.0, kd=2.0, tau_bar=1.0, points=3,
+                            methods=["derived"], certification=CERT, variant="full")
+    curve_jobs.curve_tau(graph_json=g, tables=[paths["tau"]], kp=1.0, kd=2.0,
+                         tau_bars=[0.5, 1.0], methods=["derived"], certification=CERT,
+                         n_grid=50, variant="full")
     curve_jobs.curve_bounds(graph_json=g, lam=paths["lam_bound"], tau=paths["tau_bound"],
                             kp=1.0, kd=2.0, tau_bar=1.0, tau_bars=[0.5, 1.0], points=3,
                             search=SEARCH, variant="full")

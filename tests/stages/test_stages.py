@@ -28,7 +28,9 @@ def _rules(root):
                     names.add(m.group(1))
                     if section == "params":
                         params.add(m.group(1))
-                if section == "output" and "expand(" not in line:
+                if section == "log":
+                    # a log has its output's wildcards (Snakemake requires it), and unlike
+                    # an output it is never an expand() with names of its own
                     wildcards |= set(re.findall(r"\{(\w+)\}", line))
             script = re.search(r'script:\s*\n\s*"\.\./\.\./scripts/(\w+)\.py"', block)
             out[name] = {"names": names | wildcards, "params": params,

@@ -14,16 +14,19 @@ CERT = CertificationSettings(tol=1e-3)
 
 
 def test_chunks_aggregate_and_figure(tmp_path, capsys, saved):
-    chunk_paths = []
+    chunk_paths, bracket_paths = [], []
     for tau in (0.5, 1.0):
         values = {"sweep": "s", "graph": "paper", "variant": "full", "methods": ["derived"],
                   "tau_bar": tau, "kp": 1.0, "kd": [2.0]}
         name = sweeps.chunk_name("paper", "full", tau, 1.0)
         chunk_paths.append(str(tmp_path / f"{name}.csv"))
-        sweep_jobs.sweep_chunk(table=chunk_paths[-1], values=values, certification=CERT,
+        bracket_paths.append(str(tmp_path / f"brackets_{name}.csv"))
+        sweep_jobs.sweep_chunk(table=chunk_paths[-1], brackets=bracket_paths[-1],
+                               values=values, certification=CERT,
                                search=SearchSettings(n_grid=50, search_length=2,
                                                      search_starts=2),
-                               bracket=BracketSettings(), sweep="s", chunk=name)
+                               bracket=BracketSettings(search_length=8, search_starts=12),
+                               sweep="s", chunk=name)
     first = pd.read_csv(chunk_paths[0])
     assert list(first.columns) == sweeps.COLUMNS and len(first) == 1
     # the chunk's rate is the network minimum of the derived LMI over the paper's modes
@@ -32,15 +35,7 @@ def test_chunks_aggregate_and_figure(tmp_path, capsys, saved):
     direct = min(fam.max_alpha(lam, tol=1e-3).alpha for lam in lams)
     assert first["alpha"].iloc[0] == pytest.approx(direct, abs=2e-3)
 
-    # each τ̄ is its own refinement group (one chunk each here)
-    bracket_paths = []
-    for tau, chunk in zip((0.5, 1.0), chunk_paths, strict=True):
-        group = sweeps.group_name("paper", "full", tau, 1.0)
-        bracket_paths.append(str(tmp_path / f"brackets_{group}.csv"))
-        sweep_jobs.sweep_refine(chunks=[chunk], table=bracket_paths[-1], certification=CERT,
-                                search=SearchSettings(n_grid=50),
-                                bracket=BracketSettings(search_length=8, search_starts=12),
-                                sweep="s", group=group)
+    # the same job refined each τ̄'s bracket
     refined = pd.read_csv(bracket_paths[1])
     assert list(refined.columns) == sweeps.BRACKET_COLUMNS and len(refined) == 1
     # derived alone leaves the paper point far from its bound; polar of order 8 brings the
@@ -52,6 +47,11 @@ def test_chunks_aggregate_and_figure(tmp_path, capsys, saved):
     assert chunk["upper_bound"].iloc[0] > 0.32
     assert refined["upper"].iloc[0] == pytest.approx(0.29615, abs=1e-5)
     assert refined["refined"].iloc[0] in ("met", "budget")
+    # and wrote what refine_chunk makes of the table it wrote
+    again = sweeps.refine_chunk(chunk, BracketSettings(search_length=8, search_starts=12),
+                                CERT, SearchSettings(n_grid=50, search_length=2,
+                                                     search_starts=2))
+    pd.testing.assert_frame_equal(again, refined, check_dtype=False)
 
     table = tmp_path / "s.csv"
     sweep_jobs.sweep_aggregate(chunks=chunk_paths[::-1], brackets=bracket_paths, table=str(table),

@@ -60,8 +60,8 @@ def test_adding_a_tau_bar_reruns_one_chunk_and_the_aggregation(workdir):
     d, cfg = workdir
     edited = yaml.safe_load(yaml.safe_dump(cfg))
     edited["sweeps"]["t"]["tau_bar"].append(1.5)
-    assert _counts(_dry(d, edited)) == {"sweep_chunk": 1, "sweep_refine": 1,
-                                        "sweep_aggregate": 1, "sweep_figure": 1}
+    assert _counts(_dry(d, edited)) == {"sweep_chunk": 1, "sweep_aggregate": 1,
+                                        "sweep_figure": 1}
 
 
 @pytest.mark.slow
@@ -69,8 +69,8 @@ def test_changing_kd_reruns_every_chunk(workdir):
     d, cfg = workdir
     edited = yaml.safe_load(yaml.safe_dump(cfg))
     edited["sweeps"]["t"]["kd"] = [2.0, 3.0]
-    assert _counts(_dry(d, edited)) == {"sweep_chunk": 2, "sweep_refine": 2,
-                                        "sweep_aggregate": 1, "sweep_figure": 1}
+    assert _counts(_dry(d, edited)) == {"sweep_chunk": 2, "sweep_aggregate": 1,
+                                        "sweep_figure": 1}
 
 
 @pytest.mark.slow
@@ -83,10 +83,10 @@ def test_figure_style_reruns_only_figures(workdir):
 
 @pytest.mark.slow
 def test_keys_a_job_does_not_read_rerun_nothing(workdir):
-    """The asynchronous bracket reads only its search's settings, a sweep chunk only the
-    soundness tolerance of the bracket settings, a sweep's refinement not the paper
-    point's target and budget: editing the Monte Carlo's runs or those reruns none of
-    them; the refinement's target reruns the refinement, not the chunks."""
+    """The asynchronous bracket reads only its search's settings, a sweep chunk (which
+    refines its brackets) not the paper point's target and budget: editing the Monte
+    Carlo's runs or those reruns none of them; the refinement's target reruns the
+    chunks."""
     d, cfg = workdir
     edited = yaml.safe_load(yaml.safe_dump(cfg))
     edited["asynchronous"]["runs"] = 5
@@ -94,13 +94,12 @@ def test_keys_a_job_does_not_read_rerun_nothing(workdir):
     edited["bracket"]["paper_order"] = 16
     assert "Nothing to be done" in _dry(d, edited)
     edited["bracket"]["target"] = 0.02
-    assert _counts(_dry(d, edited)) == {"sweep_refine": 2, "sweep_aggregate": 1,
+    assert _counts(_dry(d, edited)) == {"sweep_chunk": 2, "sweep_aggregate": 1,
                                         "sweep_figure": 1}
     edited["asynchronous"]["search_budget"] = 30
     edited["bounds"]["soundness_tol"] = 2e-6
     assert _counts(_dry(d, edited)) == {"asynchronous_bracket": 1, "sweep_chunk": 2,
-                                        "sweep_refine": 2, "sweep_aggregate": 1,
-                                        "sweep_figure": 1}
+                                        "sweep_aggregate": 1, "sweep_figure": 1}
 
 
 @pytest.mark.slow

@@ -2,9 +2,9 @@ rule certify:
     input:
         graph_json="results/graphs/{graph}.json",
     output:
-        table="results/certificates/{graph}/{variant}_{method}.csv",
+        tables=expand("results/certificates/{{graph}}/{{variant}}_{method}.csv", method=METHODS),
     log:
-        "logs/certify/{graph}/{variant}_{method}.log",
+        "logs/certify/{graph}/{variant}.log",
     conda:
         "../envs/sdconsensus.yaml"
     resources:
@@ -14,6 +14,7 @@ rule certify:
         kp=config["kp"],
         kd=config["kd"],
         tau_bar=config["tau_bar"],
+        methods=METHODS,
         certification=settings("certification"),
     script:
         "../../scripts/job.py"

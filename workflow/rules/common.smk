@@ -61,7 +61,6 @@ wildcard_constraints:
     ext="pdf|png",
     sweep="|".join(sorted(SWEEPS)) or "NONE",
     chunk="[A-Za-z0-9_.-]+",
-    group="[A-Za-z0-9_.-]+",
     kind="tau|gains|size",
 
 
@@ -241,23 +240,11 @@ def sweep_chunk_files(wildcards):
     )
 
 
-#: sweep name -> {refinement group name: [its chunks' names]}
-SWEEP_GROUPS = {name: sweeplib.groups(c) for name, c in SWEEP_CHUNKS.items()}
-
-
-def sweep_group_chunk_files(wildcards):
-    return expand(
-        "results/sweeps/{sweep}/{chunk}.csv",
-        sweep=wildcards.sweep,
-        chunk=SWEEP_GROUPS[wildcards.sweep][wildcards.group],
-    )
-
-
 def sweep_bracket_files(wildcards):
     return expand(
-        "results/sweeps/{sweep}/brackets/{group}.csv",
+        "results/sweeps/{sweep}/brackets/{chunk}.csv",
         sweep=wildcards.sweep,
-        group=SWEEP_GROUPS[wildcards.sweep],
+        chunk=SWEEP_CHUNKS[wildcards.sweep],
     )
 
 

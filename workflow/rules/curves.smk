@@ -1,8 +1,8 @@
 rule curve_lambda:
     output:
-        table="results/curves/lambda_{variant}_{method}.csv",
+        tables=expand("results/curves/lambda_{{variant}}_{method}.csv", method=CURVE_METHODS),
     log:
-        "logs/curves/lambda_{variant}_{method}.log",
+        "logs/curves/lambda_{variant}.log",
     conda:
         "../envs/sdconsensus.yaml"
     resources:
@@ -13,6 +13,7 @@ rule curve_lambda:
         kd=config["curves"]["kd"],
         tau_bar=config["curves"]["tau_bar"],
         points=config["curves"]["lambda_points"],
+        methods=CURVE_METHODS,
         certification=settings("certification", tol=config["curves"]["tol"]),
     script:
         "../../scripts/job.py"
@@ -22,9 +23,9 @@ rule curve_tau:
     input:
         graph_json=curve_graph_json,
     output:
-        table="results/curves/tau_{variant}_{method}.csv",
+        tables=expand("results/curves/tau_{{variant}}_{method}.csv", method=CURVE_METHODS),
     log:
-        "logs/curves/tau_{variant}_{method}.log",
+        "logs/curves/tau_{variant}.log",
     conda:
         "../envs/sdconsensus.yaml"
     resources:
@@ -34,6 +35,7 @@ rule curve_tau:
         kp=config["curves"]["kp"],
         kd=config["curves"]["kd"],
         tau_bars=config["curves"]["tau_bars"],
+        methods=CURVE_METHODS,
         certification=settings("certification", tol=config["curves"]["tol"]),
         n_grid=config["bounds"]["n_grid"],
     script:

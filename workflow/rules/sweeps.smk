@@ -1,6 +1,7 @@
 rule sweep_chunk:
     output:
         table="results/sweeps/{sweep}/{chunk}.csv",
+        brackets="results/sweeps/{sweep}/brackets/{chunk}.csv",
     log:
         "logs/sweeps/{sweep}/{chunk}.log",
     conda:
@@ -14,30 +15,8 @@ rule sweep_chunk:
             "certification", tol=SWEEPS[wildcards.sweep]["tol"]
         ),
         search=settings("search"),
-        # sweeps are not refined: of the bracket settings a chunk reads only soundness_tol
-        bracket=settings("bracket", only=("soundness_tol",)),
-    script:
-        "../../scripts/job.py"
-
-
-rule sweep_refine:
-    input:
-        chunks=sweep_group_chunk_files,
-    output:
-        table="results/sweeps/{sweep}/brackets/{group}.csv",
-    log:
-        "logs/sweeps/{sweep}/brackets/{group}.log",
-    conda:
-        "../envs/sdconsensus.yaml"
-    resources:
-        runtime=60,
-        mem_mb=2000,
-    params:
-        certification=lambda wildcards: settings(
-            "certification", tol=SWEEPS[wildcards.sweep]["tol"]
-        ),
-        search=settings("search"),
-        # the paper point's own target and budget are the certificate tables'
+        # the refinement's target and budget; the paper point's own are the certificate
+        # tables'
         bracket=settings(
             "bracket",
             only=(

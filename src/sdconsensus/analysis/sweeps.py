@@ -2,7 +2,8 @@
 
 A sweep is split into *chunks*, one per (graph, variant, τ̄, k_p) with all of its k_d
 values and methods, each a separate pipeline job: a configuration's upper bound is
-computed once for all its methods.  A chunk's name is built from its own values, so
+computed once for all its methods, and the same job refines the configurations' brackets
+(:func:`refine_chunk`).  A chunk's name is built from its own values, so
 adding a τ̄ (or k_p, graph, …) to a sweep adds chunks without renaming the others: only
 the new chunks and the aggregation rerun (adding a method reruns every chunk).
 """
@@ -42,7 +43,7 @@ COLUMNS = ["sweep", "graph", "family", "n", "kp", "kd", "tau_bar", "h_min", "var
 TABLE_COLUMNS = COLUMNS + ["lower", "lower_method", "upper", "width", "refined"]
 #: what identifies a configuration of a sweep (its methods share one bracket)
 CONFIG_KEY = ["graph", "variant", "tau_bar", "kp", "kd", "h_min"]
-#: the columns of a group's refined brackets (:func:`refine_group`)
+#: the columns of a chunk's refined brackets (:func:`refine_chunk`)
 BRACKET_COLUMNS = CONFIG_KEY + ["lower", "lower_method", "upper", "width", "refined"]
 
 #: graphs with more distinct modes than this are certified from their spectrum enclosure
@@ -64,8 +65,7 @@ def _num(x) -> str:
 
 
 def chunk_name(graph, variant, tau_bar, kp) -> str:
-    """File-system-safe name of one chunk, built from its own values (one-to-one); the
-    chunk is also its configurations' refinement group (:func:`group_name`)."""
+    """File-system-safe name of one chunk, built from its own values (one-to-one)."""
     return f"{graphs.slug(graph)}__{variant}__tau{_num(tau_bar)}__kp{_num(kp)}"
 
 
@@ -98,21 +98,6 @@ def chunks(name: str, sweep: dict) -> dict:
                              f"tau_bar {float(tau)!r}, kp {float(kp)!r}) would share the "
                              f"output name {key!r}")
         out[key] = chunk
-    return out
-
-
-def group_name(graph, variant, tau_bar, kp) -> str:
-    """Name of one refinement group: that of its chunk (one-to-one)."""
-    return chunk_name(graph, variant, tau_bar, kp)
-
-
-def groups(sweep_chunks: dict) -> dict:
-    """``{group name: [chunk names]}``: the chunks whose configurations share brackets,
-    refined together by :func:`refine_group` (one chunk each: it holds every method)."""
-    out = {}
-    for key, c in sweep_chunks.items():
-        out.setdefault(group_name(c["graph"], c["variant"], c["tau_bar"], c["kp"]),
-                       []).append(key)
     return out
 
 
@@ -218,7 +203,7 @@ def run_chunk(chunk: dict, certification: CertificationSettings | None = None,
 def aggregate(frames, refined=(), soundness_tol=certify.DEFAULT_SOUNDNESS_TOL) -> pd.DataFrame:
     """One sorted table from the chunks' tables, with each configuration's bracket
     (:data:`TABLE_COLUMNS`): the refined one of ``refined`` (frames of
-    :data:`BRACKET_COLUMNS`, from :func:`refine_group`) where given, else the chunks'
+    :data:`BRACKET_COLUMNS`, from :func:`refine_chunk`) where given, else the chunks'
     own, marked ``refined = no``.  Where the refinement lowered the upper side below the
     chunk's ``upper_bound``, each row's ``consistent`` is judged again against it
     (:func:`mode_tables.is_consistent` to ``soundness_tol``): consistency is against the
@@ -258,15 +243,16 @@ def _keys(df) -> list:
                   for v in row) for row in df[CONFIG_KEY].itertuples(index=False)]
 
 
-def refine_group(frames, bracket: BracketSettings | None = None,
+def refine_chunk(table, bracket: BracketSettings | None = None,
                  certification: CertificationSettings | None = None,
                  search: SearchSettings | None = None, progress=None) -> pd.DataFrame:
-    """The brackets of one group's configurations (one graph, variant, τ̄ and k_p; every
-    k_d), refined to ``bracket.target`` as the curves' network points are
+    """The brackets of one chunk's configurations (one graph, variant, τ̄ and k_p; every
+    k_d; ``table`` its rows, :data:`COLUMNS`, every method of the sweep), refined to
+    ``bracket.target`` as the curves' network points are
     (:func:`sdconsensus.analysis.refinement.refine_network`): the cheap bracket of the
-    chunks first, then, where it is wider than the target, on the modes that can bind,
+    chunk first, then, where it is wider than the target, on the modes that can bind,
     a polar certificate of order 8, the longer sequence search (``bracket.search_length``,
-    ``bracket.search_starts`` over ``search``, the chunks' search settings) where that
+    ``bracket.search_starts`` over ``search``, the chunk's search settings) where that
     alone does not meet the target, and the higher orders.
 
     A graph certified from its spectrum enclosure (more than :data:`INTERVAL_THRESHOLD`
@@ -281,7 +267,7 @@ def refine_group(frames, bracket: BracketSettings | None = None,
     from sdconsensus.analysis import refinement
 
     b = BracketSettings() if bracket is None else bracket
-    df = _chunks(frames)
+    df = _chunks([table])
     cheap = pd.concat([df, brackets(df)], axis=1).drop_duplicates(CONFIG_KEY)
     rows = []
     modes = {}

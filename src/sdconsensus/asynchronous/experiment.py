@@ -111,7 +111,8 @@ def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
     ``slowest_schedule_period`` (s), ``slowest_schedule_params`` (its family and
     parameters, :func:`~sdconsensus.asynchronous.search.schedule_instants`), ``certified``
     (1/s, or None) and
-    ``certified_attempted``; ``progress`` (optional) gets one line (str) per stage
+    ``certified_attempted``; ``progress`` (optional) gets one line (str) per stage and
+    per solve of the certificate search
     """
     import time
 
@@ -132,10 +133,17 @@ def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
     # no sound certificate exceeds the rate of an admissible schedule: search below it
     cap = max(float(bound["rate"]), s.tol)
     cert = None
+
+    def solved(alpha, test, start=t0):
+        # a solve takes seconds on six agents: one line each, so a long job shows progress
+        say(f"  alpha={alpha:.6f}: "
+            f"{'certified' if test.certificate is not None else 'not certified'} "
+            f"(margin {test.margin}, {time.perf_counter() - start:.1f} s)")
+
     if certify and variant == "full" and h_min > 0 and bound["rate"] > 0:
         from sdconsensus.asynchronous.clocked import certify_clocked_with
 
-        cert = certify_clocked_with(adj, variant, s, h_min, cap).alpha
+        cert = certify_clocked_with(adj, variant, s, h_min, cap, progress=solved).alpha
         say(f"certificate (intervals in [{h_min:g}, {s.tau_bar:g}] s): {cert} 1/s in "
             f"{time.perf_counter() - t0:.1f} s")
     elif certify and variant == "full":
@@ -143,7 +151,8 @@ def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
             "protocol (docs/asynchronous.md 5); not searched")
     elif certify:
         cert = certify_forward(adj, s.kp, s.kd, variant, s.tau_bar, h_min=h_min, tol=s.tol,
-                               alpha_max=cap, guess=GUESS_FRACTION * cap).alpha
+                               alpha_max=cap, guess=GUESS_FRACTION * cap,
+                               progress=solved).alpha
         say(f"certificate: {cert} 1/s in {time.perf_counter() - t0:.1f} s")
     return dict(rows=rows, slowest_schedule_rate=float(bound["rate"]),
                 slowest_schedule_period=float(bound["period"]),

@@ -420,20 +420,28 @@ class ForwardLKF:
         return self.test(alpha, tau_bar).certificate
 
     def max_alpha(self, tol=AsyncSettings.tol, alpha_max=2.0, tau_bar=None,
-                  guess=None) -> ModeCertificate:
+                  guess=None, progress=None) -> ModeCertificate:
         """Largest certified α below ``alpha_max`` at ``τ̄`` (default: the constructor's).
 
         ``guess`` (1/s, optional) is a rate likely to be certified: the bracket starts
         there, which saves solves when it is (a narrow bracket below the cap), and the
-        search starts again from 0 when it is not (one solve lost).
+        search starts again from 0 when it is not (one solve lost).  ``progress``
+        (optional) is called with ``(α, Test)`` after every solve (each takes seconds on
+        six agents).
         """
         tau_bar = self.tau_bar if tau_bar is None else float(tau_bar)
+
+        def test(alpha):
+            r = self.test(alpha, tau_bar)
+            if progress is not None:
+                progress(alpha, r)
+            return r
 
         def search(lo):
             # no probe just below the cap: the cap is an upper bound (a schedule's rate),
             # which a certificate of this form does not reach, so it would be a lost solve
-            return max_alpha(lambda a: self.test(a, tau_bar), float(alpha_max), tol, lo=lo,
-                             margin=self.margin, lam=tau_bar, probe=False)
+            return max_alpha(test, float(alpha_max), tol, lo=lo, margin=self.margin,
+                             lam=tau_bar, probe=False)
 
         return search_from_guess(search, float(alpha_max), guess)
 
@@ -447,8 +455,9 @@ class ForwardLKF:
 
 def certify_forward(adj, kp: float, kd: float, variant: str, tau_bar: float,
                     h_min: float = 0.0, tol: float = AsyncSettings.tol,
-                    alpha_max: float = 2.0, guess=None, **kw) -> ModeCertificate:
-    """Largest rate certified by :class:`ForwardLKF` (``lam`` holds τ̄; ``guess`` as in
-    :meth:`ForwardLKF.max_alpha`)."""
+                    alpha_max: float = 2.0, guess=None, progress=None,
+                    **kw) -> ModeCertificate:
+    """Largest rate certified by :class:`ForwardLKF` (``lam`` holds τ̄; ``guess`` and
+    ``progress`` as in :meth:`ForwardLKF.max_alpha`)."""
     return ForwardLKF(adj, kp, kd, variant, tau_bar, h_min, **kw).max_alpha(
-        tol, alpha_max, guess=guess)
+        tol, alpha_max, guess=guess, progress=progress)

@@ -35,7 +35,7 @@ STAGE_OF_RULE = {
     "curve_brackets_lambda": "curve_jobs", "curve_brackets_tau": "curve_jobs",
     "curve_brackets_table": "curve_jobs",
     "curve_figures": "curve_jobs",
-    "sweep_chunk": "sweep_jobs", "sweep_refine": "sweep_jobs", "sweep_aggregate": "sweep_jobs",
+    "sweep_chunk": "sweep_jobs", "sweep_aggregate": "sweep_jobs",
     "sweep_figure": "sweep_jobs",
     "simulate": "simulation_jobs",
     "state_figures": "figure_jobs", "variant_states_figure": "figure_jobs",

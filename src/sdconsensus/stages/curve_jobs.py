@@ -14,22 +14,28 @@ def _write(path, rows):
     io.write_rows(path, rows)  # without pandas: these jobs only write their rows
 
 
-def curve_lambda(*, table, kp, kd, tau_bar, points, certification, variant, method):
-    start = time.perf_counter()
-    rows = curves_lib.lambda_curve(kp, kd, tau_bar, variant, method,
-                                   curves_lib.lambda_grid(points), certification,
-                                   progress=log.info)
-    _write(table, rows)
-    log.info("%d points in %.2f s", len(rows), time.perf_counter() - start)
+def curve_lambda(*, tables, kp, kd, tau_bar, points, methods, certification, variant):
+    """One table per method of ``methods`` (in the order of ``tables``)."""
+    for table, method in zip(tables, methods, strict=True):
+        start = time.perf_counter()
+        rows = curves_lib.lambda_curve(kp, kd, tau_bar, variant, method,
+                                       curves_lib.lambda_grid(points), certification,
+                                       progress=log.info)
+        _write(table, rows)
+        log.info("%s: %d points in %.2f s", method, len(rows), time.perf_counter() - start)
 
 
-def curve_tau(*, graph_json, table, kp, kd, tau_bars, certification, n_grid, variant, method):
-    start = time.perf_counter()
+def curve_tau(*, graph_json, tables, kp, kd, tau_bars, methods, certification, n_grid,
+              variant):
+    """One table per method of ``methods`` (in the order of ``tables``)."""
     g = io.read_json(graph_json)
-    rows = curves_lib.tau_curve(g["eigenvalues"], kp, kd, tau_bars, variant, method,
-                                certification, n_grid=n_grid, progress=log.info)
-    _write(table, rows)
-    log.info("%d tau_bar values in %.2f s", len(rows), time.perf_counter() - start)
+    for table, method in zip(tables, methods, strict=True):
+        start = time.perf_counter()
+        rows = curves_lib.tau_curve(g["eigenvalues"], kp, kd, tau_bars, variant, method,
+                                    certification, n_grid=n_grid, progress=log.info)
+        _write(table, rows)
+        log.info("%s: %d tau_bar values in %.2f s", method, len(rows),
+                 time.perf_counter() - start)
 
 
 def curve_bounds(*, graph_json, lam, tau, kp, kd, tau_bar, tau_bars, points, search, variant):

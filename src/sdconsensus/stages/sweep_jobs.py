@@ -9,27 +9,23 @@ from sdconsensus.analysis import sweeps as sweeps_lib
 from sdconsensus.stages import log
 
 
-def sweep_chunk(*, table, values, certification, search, bracket, sweep, chunk):
+def sweep_chunk(*, table, brackets, values, certification, search, bracket, sweep, chunk):
+    import pandas as pd
+
     start = time.perf_counter()
     log.info("chunk %s of sweep %s: graph %s, %s, %s, tau_bar=%g, kp=%g, %d kd values", chunk,
              sweep, values["graph"], values["variant"], "+".join(values["methods"]),
              values["tau_bar"], values["kp"], len(values["kd"]))
     rows = sweeps_lib.run_chunk(values, certification, search=search, bracket=bracket,
                                 progress=log.info)
-    io.write_rows(table, rows, columns=sweeps_lib.COLUMNS)  # without pandas
-    log.info("chunk done in %.2f s", time.perf_counter() - start)
-
-
-def sweep_refine(*, chunks, table, certification, search, bracket, sweep, group):
-    import pandas as pd
-
-    start = time.perf_counter()
-    log.info("group %s of sweep %s: brackets of %d chunks, refined to %g", group, sweep,
-             len(chunks), bracket.target)
-    df = sweeps_lib.refine_group([pd.read_csv(p) for p in chunks], bracket, certification,
-                                 search, progress=log.info)
-    io.write_csv(table, df)  # full precision: the aggregate matches its rows by value
-    log.info("group done in %.2f s: %s", time.perf_counter() - start,
+    io.write_rows(table, rows, columns=sweeps_lib.COLUMNS)
+    log.info("certified in %.2f s; brackets refined to %g", time.perf_counter() - start,
+             bracket.target)
+    # the refinement reads the table as written, as the aggregate does
+    df = sweeps_lib.refine_chunk(pd.read_csv(table), bracket, certification, search,
+                                 progress=log.info)
+    io.write_csv(brackets, df)  # full precision: the aggregate matches its rows by value
+    log.info("chunk done in %.2f s: %s", time.perf_counter() - start,
              ", ".join(f"{n} {k}" for k, n in df["refined"].value_counts().sort_index().items()))
 
 
