@@ -1,6 +1,7 @@
 """Sweeps (sdconsensus.analysis.sweeps): chunk names stable and one-to-one, the figure kinds
 of a sweep, a chunk certified as the modes are, and large graphs certified from their
 spectrum's enclosure."""
+import math
 import re
 
 import numpy as np
@@ -206,13 +207,41 @@ def test_rows_are_judged_again_against_a_refined_upper_side():
     assert judged["derived"] is True and judged["printed"] is True
 
 
-def test_a_large_graph_is_not_refined_mode_by_mode():
+def test_a_configurations_bracket_from_its_rows():
+    """The best valid, consistent certificate (ties to the first method by name, cells
+    as written or read back), the smallest bound, and the width where both exist."""
+    def row(method, alpha, bound, valid=True, consistent=True):
+        return {"method": method, "alpha": alpha, "upper_bound": bound, "valid": valid,
+                "consistent": consistent}
+
+    got = sweeps.config_bracket([
+        row("printed", 0.31, 0.30, valid=False),         # no proof: never the lower side
+        row("polar", 0.29, 0.33, consistent="False"),    # above its bound: not either
+        row("lifted", 0.25, None), row("derived", 0.25, 0.296, "True", "true"),
+        row("zeta", None, 0.31)])
+    assert got["lower"] == 0.25 and got["lower_method"] == "derived"  # the tie, by name
+    assert got["upper"] == 0.296 and got["width"] == pytest.approx((0.296 - 0.25) / 0.296)
+    none = sweeps.config_bracket([row("derived", float("nan"), 0.2), row("lifted", "", 0.1)])
+    assert math.isnan(none["lower"]) and none["lower_method"] is None
+    assert none["upper"] == 0.1 and math.isnan(none["width"])
+    unstable = sweeps.config_bracket([row("derived", 0.1, -0.05)])
+    assert unstable["upper"] == -0.05 and math.isnan(unstable["width"])
+    # the aggregate's per-row brackets are the same function's
     import pandas as pd
 
+    df = pd.DataFrame([dict(r, graph="g", variant="full", tau_bar=1.0, kp=1.0, kd=kd,
+                            h_min=0.0) for kd in (1.0, 2.0)
+                       for r in (row("derived", 0.2 * kd, 0.5), row("lifted", 0.1, 0.45))])
+    br = sweeps.brackets(df)
+    assert list(br["lower"]) == [0.2, 0.2, 0.4, 0.4]  # each row its configuration's
+    assert list(br["lower_method"]) == ["derived"] * 4 and list(br["upper"]) == [0.45] * 4
+
+
+def test_a_large_graph_is_not_refined_mode_by_mode():
     spec = "erdos_renyi:81:0.1:1"
     assert sweeps.graph_modes(spec)[2] is not None  # certified from its enclosure
     row = dict({c: None for c in sweeps.COLUMNS}, sweep="s", graph=spec, variant="full",
                method="derived", tau_bar=1.0, kp=1.0, kd=2.0, h_min=0.0, alpha=0.18,
                upper_bound=0.34, valid=True, consistent=True)
-    out = sweeps.refine_chunk(pd.DataFrame([row]))
-    assert list(out["refined"]) == ["large"] and out["lower"].iloc[0] == 0.18
+    out = sweeps.refine_chunk([row])
+    assert [r["refined"] for r in out] == ["large"] and out[0]["lower"] == 0.18

@@ -4,7 +4,7 @@ from its chunks with its summary line, and the sweep's figure."""
 import pandas as pd
 import pytest
 
-from sdconsensus import families, graphs
+from sdconsensus import families, graphs, io
 from sdconsensus.analysis import sweeps
 from sdconsensus.modes import system_matrices
 from sdconsensus.settings import BracketSettings, CertificationSettings, SearchSettings
@@ -47,11 +47,11 @@ def test_chunks_aggregate_and_figure(tmp_path, capsys, saved):
     assert chunk["upper_bound"].iloc[0] > 0.32
     assert refined["upper"].iloc[0] == pytest.approx(0.29615, abs=1e-5)
     assert refined["refined"].iloc[0] in ("met", "budget")
-    # and wrote what refine_chunk makes of the table it wrote
-    again = sweeps.refine_chunk(chunk, BracketSettings(search_length=8, search_starts=12),
-                                CERT, SearchSettings(n_grid=50, search_length=2,
-                                                     search_starts=2))
-    pd.testing.assert_frame_equal(again, refined, check_dtype=False)
+    # and wrote what refine_chunk makes of the table as written
+    again = sweeps.refine_chunk(io.read_records(chunk_paths[1]),
+                                BracketSettings(search_length=8, search_starts=12), CERT,
+                                SearchSettings(n_grid=50, search_length=2, search_starts=2))
+    assert again == io.read_records(bracket_paths[1])
 
     table = tmp_path / "s.csv"
     sweep_jobs.sweep_aggregate(chunks=chunk_paths[::-1], brackets=bracket_paths, table=str(table),

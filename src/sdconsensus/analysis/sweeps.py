@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import logging
+import math
 import time
 from typing import TYPE_CHECKING
 
@@ -237,46 +238,86 @@ def _chunks(frames) -> pd.DataFrame:
                                    kind="mergesort").reset_index(drop=True)
 
 
+def _key(values) -> tuple:
+    """A configuration (the values of :data:`CONFIG_KEY`) as a tuple of floats and
+    strings, equal across tables."""
+    return tuple(float(v) if isinstance(v, (int, float, np.floating)) else str(v)
+                 for v in values)
+
+
 def _keys(df) -> list:
-    """Each row's configuration as a tuple of floats and strings, equal across tables."""
-    return [tuple(float(v) if isinstance(v, (int, float, np.floating)) else str(v)
-                  for v in row) for row in df[CONFIG_KEY].itertuples(index=False)]
+    """Each row's configuration (:func:`_key`)."""
+    return [_key(row) for row in df[CONFIG_KEY].itertuples(index=False)]
 
 
-def refine_chunk(table, bracket: BracketSettings | None = None,
+#: how a table's ``valid`` and ``consistent`` cells say yes (as written, or read back)
+_YES = (True, "True", "true")
+
+
+def _number(value) -> float:
+    """``value`` as a float, NaN where it is missing or not a number."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def config_bracket(rows) -> dict:
+    """The bracket of one configuration from its rows (every method's; dicts with the
+    columns ``alpha``, ``upper_bound``, ``valid``, ``consistent`` and ``method``).
+
+    ``lower`` and ``lower_method``: the best valid certificate that is consistent with its
+    bound (among equal ones the first method by name; NaN and None without one);
+    ``upper``: the smallest bound of the rows; ``width``: ``(upper − lower)/upper``, NaN
+    without a certificate or for ``upper ≤ 0``.
+    """
+    bounds = [b for b in (_number(r["upper_bound"]) for r in rows) if not math.isnan(b)]
+    upper = min(bounds) if bounds else math.nan
+    ok = [(a, str(r["method"])) for r in rows
+          if r["valid"] in _YES and r["consistent"] in _YES
+          and not math.isnan(a := _number(r["alpha"]))]
+    lower, method = min(ok, key=lambda am: (-am[0], am[1])) if ok else (math.nan, None)
+    width = (upper - lower) / upper if upper > 0 else math.nan
+    return {"lower": lower, "lower_method": method, "upper": upper, "width": width}
+
+
+def refine_chunk(rows, bracket: BracketSettings | None = None,
                  certification: CertificationSettings | None = None,
-                 search: SearchSettings | None = None, progress=None) -> pd.DataFrame:
+                 search: SearchSettings | None = None, progress=None) -> list:
     """The brackets of one chunk's configurations (one graph, variant, τ̄ and k_p; every
-    k_d; ``table`` its rows, :data:`COLUMNS`, every method of the sweep), refined to
-    ``bracket.target`` as the curves' network points are
+    k_d; ``rows`` its rows as dicts, :data:`COLUMNS`, every method of the sweep), refined
+    to ``bracket.target`` as the curves' network points are
     (:func:`sdconsensus.analysis.refinement.refine_network`): the cheap bracket of the
-    chunk first, then, where it is wider than the target, on the modes that can bind,
-    a polar certificate of order 8, the longer sequence search (``bracket.search_length``,
-    ``bracket.search_starts`` over ``search``, the chunk's search settings) where that
-    alone does not meet the target, and the higher orders.
+    chunk first (:func:`config_bracket`), then, where it is wider than the target, on the
+    modes that can bind, a polar certificate of order 8, the longer sequence search
+    (``bracket.search_length``, ``bracket.search_starts`` over ``search``, the chunk's
+    search settings) where that alone does not meet the target, and the higher orders.
 
     A graph certified from its spectrum enclosure (more than :data:`INTERVAL_THRESHOLD`
     distinct modes) is not refined mode by mode: its rows say ``refined = large``.
+    Pandas is not needed (a chunk's job starts without it).
 
     Returns
     -------
-    DataFrame with :data:`BRACKET_COLUMNS`, one row per configuration
+    list of dict with :data:`BRACKET_COLUMNS`, one per configuration, in the order of
+    (τ̄, k_p, k_d)
     """
-    import pandas as pd
-
     from sdconsensus.analysis import refinement
 
     b = BracketSettings() if bracket is None else bracket
-    df = _chunks([table])
-    cheap = pd.concat([df, brackets(df)], axis=1).drop_duplicates(CONFIG_KEY)
-    rows = []
+    by_config = {}
+    for r in sorted(rows, key=lambda r: (str(r["graph"]), str(r["variant"]),
+                                         float(r["tau_bar"]), float(r["kp"]), float(r["kd"]))):
+        by_config.setdefault(_key(r[k] for k in CONFIG_KEY), []).append(r)
+    out = []
     modes = {}
-    for i, r in enumerate(cheap.to_dict("records"), 1):
+    for i, group in enumerate(by_config.values(), 1):
+        r = {**group[0], **config_bracket(group)}
         spec = r["graph"]
         if spec not in modes:
             modes[spec] = graph_modes(spec)
         _, lams, interval = modes[spec]
-        lower = None if pd.isna(r["lower"]) else float(r["lower"])
+        lower = None if math.isnan(r["lower"]) else float(r["lower"])
         start = refinement.Bracket(lower, None if lower is None else r["lower_method"],
                                    float(r["upper"]), None)
         if interval is not None:
@@ -286,40 +327,27 @@ def refine_chunk(table, bracket: BracketSettings | None = None,
             res, _ = refinement.refine_network(A, B, mode_parameter(r["variant"], lams), lams,
                                                r["tau_bar"], start, b.target, b, certification,
                                                search)
-        rows.append({**{k: r[k] for k in CONFIG_KEY}, "lower": res.lower,
-                     "lower_method": res.lower_method, "upper": res.upper, "width": res.width,
-                     "refined": res.refined})
+        out.append({**{k: r[k] for k in CONFIG_KEY}, "lower": res.lower,
+                    "lower_method": res.lower_method, "upper": res.upper, "width": res.width,
+                    "refined": res.refined})
         if progress:
-            progress(f"kd {i}/{len(cheap)} = {r['kd']:g}: [{res.lower}, {res.upper}] "
+            progress(f"kd {i}/{len(by_config)} = {r['kd']:g}: [{res.lower}, {res.upper}] "
                      f"{res.refined} ({res.lower_method})")
-    return pd.DataFrame(rows, columns=BRACKET_COLUMNS)
+    return out
 
 
 def brackets(df: pd.DataFrame) -> pd.DataFrame:
-    """Each row's configuration bracket (:data:`CONFIG_KEY`), aligned with ``df``:
-    ``lower`` and ``lower_method`` (the best valid certificate that is consistent with
-    its bound), ``upper`` (the smallest bound of the configuration's rows) and ``width``
-    (``(upper − lower)/upper``, empty without a certificate or for ``upper ≤ 0``)."""
+    """Each row's configuration bracket (:data:`CONFIG_KEY`, :func:`config_bracket`),
+    aligned with ``df``: ``lower``, ``lower_method``, ``upper`` and ``width``."""
     import pandas as pd
 
-    truth = {True: True, "True": True, "true": True}
-    key = pd.Series([repr(tuple(r)) for r in df[CONFIG_KEY].itertuples(index=False)],
-                    index=df.index)
-    alpha = pd.to_numeric(df["alpha"], errors="coerce")
-    bound = pd.to_numeric(df["upper_bound"], errors="coerce")
-    ok = (df["valid"].map(truth).fillna(False).astype(bool)
-          & df["consistent"].map(truth).fillna(False).astype(bool) & alpha.notna())
-    upper = bound.groupby(key).transform("min")
-    # the best certificate per configuration; among equal ones the first method by name
-    cand = pd.DataFrame({"key": key[ok], "alpha": alpha[ok],
-                         "method": df.loc[ok, "method"].astype(str)})
-    best = (cand.sort_values(["alpha", "method"], ascending=[False, True], kind="mergesort")
-            .drop_duplicates("key").set_index("key"))
-    lower = key.map(best["alpha"]).astype(float)
-    method = key.map(best["method"]).astype(object).where(lower.notna(), None)
-    width = (upper - lower) / upper.where(upper > 0)
-    return pd.DataFrame({"lower": lower, "lower_method": method, "upper": upper,
-                         "width": width})
+    keys = _keys(df)
+    groups = {}
+    for key, r in zip(keys, df.to_dict("records"), strict=True):
+        groups.setdefault(key, []).append(r)
+    per = {key: config_bracket(rs) for key, rs in groups.items()}
+    return pd.DataFrame([per[k] for k in keys], index=df.index,
+                        columns=["lower", "lower_method", "upper", "width"])
 
 
 def summary_line(name: str, df: pd.DataFrame) -> str:

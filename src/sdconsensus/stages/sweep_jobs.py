@@ -10,7 +10,7 @@ from sdconsensus.stages import log
 
 
 def sweep_chunk(*, table, brackets, values, certification, search, bracket, sweep, chunk):
-    import pandas as pd
+    import collections
 
     start = time.perf_counter()
     log.info("chunk %s of sweep %s: graph %s, %s, %s, tau_bar=%g, kp=%g, %d kd values", chunk,
@@ -18,15 +18,14 @@ def sweep_chunk(*, table, brackets, values, certification, search, bracket, swee
              values["tau_bar"], values["kp"], len(values["kd"]))
     rows = sweeps_lib.run_chunk(values, certification, search=search, bracket=bracket,
                                 progress=log.info)
-    io.write_rows(table, rows, columns=sweeps_lib.COLUMNS)
+    io.write_rows(table, rows, columns=sweeps_lib.COLUMNS)  # without pandas
     log.info("certified in %.2f s; brackets refined to %g", time.perf_counter() - start,
              bracket.target)
-    # the refinement reads the table as written, as the aggregate does
-    df = sweeps_lib.refine_chunk(pd.read_csv(table), bracket, certification, search,
-                                 progress=log.info)
-    io.write_csv(brackets, df)  # full precision: the aggregate matches its rows by value
+    refined = sweeps_lib.refine_chunk(rows, bracket, certification, search, progress=log.info)
+    io.write_rows(brackets, refined, columns=sweeps_lib.BRACKET_COLUMNS)
+    counts = collections.Counter(r["refined"] for r in refined)
     log.info("chunk done in %.2f s: %s", time.perf_counter() - start,
-             ", ".join(f"{n} {k}" for k, n in df["refined"].value_counts().sort_index().items()))
+             ", ".join(f"{n} {k}" for k, n in sorted(counts.items())))
 
 
 def sweep_aggregate(*, chunks, brackets, table, bracket, sweep):
