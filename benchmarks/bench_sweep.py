@@ -3,8 +3,9 @@
     python benchmarks/bench_sweep.py [--grid 20] [--method derived] [--graph paper]
 
 Runs the sweep chunks of a ``grid × grid`` (k_p, k_d) grid on ``[0.25, 3]²``, both
-variants, τ̄ = 1, in this one process (one core), exactly as the pipeline's
-``sweep_chunk`` jobs do (network rate with the modes taken in order of their bound).
+variants, τ̄ = 1, in this one process (one core), as the pipeline's ``sweep_chunk``
+jobs certify them (network rate with the modes taken in order of their bound; the jobs
+then refine the brackets, which is not timed here).
 """
 
 from __future__ import annotations

@@ -245,3 +245,25 @@ def test_a_large_graph_is_not_refined_mode_by_mode():
                upper_bound=0.34, valid=True, consistent=True)
     out = sweeps.refine_chunk([row])
     assert [r["refined"] for r in out] == ["large"] and out[0]["lower"] == 0.18
+
+
+def test_a_chunks_refinement_takes_each_configuration_once_over_its_methods():
+    """Rows of two methods at two k_d (in any order) give one bracket per k_d, in k_d
+    order, each from that k_d's rows only; a target the cheap brackets meet leaves them
+    as they are (``refined = no``)."""
+    from sdconsensus.settings import BracketSettings
+
+    def row(method, kd, alpha, bound):
+        return dict({c: None for c in sweeps.COLUMNS}, sweep="s", graph="paper",
+                    variant="full", method=method, tau_bar=1.0, kp=1.0, kd=kd, h_min=0.0,
+                    alpha=alpha, upper_bound=bound, valid=True, consistent=True)
+
+    rows = [row("lifted", 3.0, 0.20, 0.25), row("derived", 2.0, 0.14, 0.30),
+            row("derived", 3.0, 0.12, 0.26), row("lifted", 2.0, 0.27, 0.29)]
+    out = sweeps.refine_chunk(rows, BracketSettings(target=0.5))
+    assert [r["kd"] for r in out] == [2.0, 3.0]
+    assert [(r["lower"], r["lower_method"], r["upper"]) for r in out] == [
+        (0.27, "lifted", 0.29), (0.20, "lifted", 0.25)]
+    assert [r["refined"] for r in out] == ["no", "no"]
+    assert out[1]["width"] == pytest.approx((0.25 - 0.20) / 0.25)
+    assert list(out[0]) == sweeps.BRACKET_COLUMNS

@@ -116,3 +116,19 @@ def test_curve_figures(curves, saved):
                              title_tau="the network", style={"dpi": 40})
     assert set(saved) == {p for pair in out.values() for p in pair}
     assert saved[out["alpha_vs_lambda"][0]]._suptitle.get_text() == "one mode"
+
+
+def test_one_curve_job_writes_one_table_per_method(tmp_path):
+    """A variant's curve job computes every method, each into its own table in the order
+    of the methods, as a job per method would."""
+    both = [str(tmp_path / f"{m}.csv") for m in ("lifted", "derived")]
+    curve_jobs.curve_lambda(tables=both, kp=1.0, kd=2.0, tau_bar=1.0, points=2,
+                            methods=["lifted", "derived"], certification=CERT,
+                            variant="position")
+    alone = str(tmp_path / "alone.csv")
+    curve_jobs.curve_lambda(tables=[alone], kp=1.0, kd=2.0, tau_bar=1.0, points=2,
+                            methods=["derived"], certification=CERT, variant="position")
+    lifted, derived = (pd.read_csv(t) for t in both)
+    assert set(lifted["method"]) == {"lifted"} and set(derived["method"]) == {"derived"}
+    pd.testing.assert_frame_equal(derived, pd.read_csv(alone))
+    assert (lifted["alpha"] >= derived["alpha"] - 1e-3).all()  # lifted certifies more

@@ -57,7 +57,6 @@ SWEEP_CHUNKS = {name: sweeplib.chunks(name, sw) for name, sw in SWEEPS.items()}
 wildcard_constraints:
     graph="|".join(sorted(GRAPHS)) or "NONE",
     variant="|".join(ALL_VARIANTS),
-    method="printed|derived|lifted|polar",
     ext="pdf|png",
     sweep="|".join(sorted(SWEEPS)) or "NONE",
     chunk="[A-Za-z0-9_.-]+",

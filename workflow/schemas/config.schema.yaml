@@ -192,8 +192,9 @@ properties:
     description: >
       Named parameter sweeps. Each lists any of graphs, kp, kd, tau_bar, variants and
       methods (omitted keys take the top-level values), and tol (the search tolerance
-      on alpha, default certify.tol); every combination is certified, in one job per
-      (graph, variant, method, tau_bar, kp).
+      on alpha, default certify.tol); every combination is certified and its bracket
+      refined (bracket), in one job per (graph, variant, tau_bar, kp) holding every kd
+      and method.
     type: object
     default: {}
     propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}

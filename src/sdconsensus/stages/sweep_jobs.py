@@ -19,7 +19,7 @@ def sweep_chunk(*, table, brackets, values, certification, search, bracket, swee
     rows = sweeps_lib.run_chunk(values, certification, search=search, bracket=bracket,
                                 progress=log.info)
     io.write_rows(table, rows, columns=sweeps_lib.COLUMNS)  # without pandas
-    log.info("certified in %.2f s; brackets refined to %g", time.perf_counter() - start,
+    log.info("certified in %.2f s; refining the brackets to %g", time.perf_counter() - start,
              bracket.target)
     refined = sweeps_lib.refine_chunk(rows, bracket, certification, search, progress=log.info)
     io.write_rows(brackets, refined, columns=sweeps_lib.BRACKET_COLUMNS)
