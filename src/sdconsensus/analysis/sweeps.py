@@ -204,8 +204,8 @@ def run_chunk(chunk: dict, certification: CertificationSettings | None = None,
 def aggregate(frames, refined=(), soundness_tol=certify.DEFAULT_SOUNDNESS_TOL) -> pd.DataFrame:
     """One sorted table from the chunks' tables, with each configuration's bracket
     (:data:`TABLE_COLUMNS`): the refined one of ``refined`` (frames of
-    :data:`BRACKET_COLUMNS`, the tables of :func:`refine_chunk`'s rows) where given, else the chunks'
-    own, marked ``refined = no``.  Where the refinement lowered the upper side below the
+    :data:`BRACKET_COLUMNS`, the tables of :func:`refine_chunk`'s rows) where given, else
+    the chunks' own, marked ``refined = no``.  Where the refinement lowered the upper side below the
     chunk's ``upper_bound``, each row's ``consistent`` is judged again against it
     (:func:`mode_tables.is_consistent` to ``soundness_tol``): consistency is against the
     best upper bound."""
