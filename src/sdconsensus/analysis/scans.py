@@ -124,15 +124,23 @@ def tau_bounds(eigenvalues, kp, kd, tau_bars, variant, search: SearchSettings | 
     A, B = system_matrices(kp, kd, variant)
     factors = mode_parameter(variant, lams)
     found = []  # worst sequences of the smaller τ̄, as text
+    # a sequence's rate at a mode does not depend on τ̄: each is computed once per mode
+    rates = {}
+
+    def rate(k, text):
+        if (k, text) not in rates:
+            rates[k, text] = bounds.sequence_rate(A, factors[k] * B, bounds.parse_runs(text))
+        return rates[k, text]
+
     out = []
     for tau in sorted(tau_bars):
         best = None
         own = []
-        for c in factors:
+        for k, c in enumerate(factors):
             b = bounds.mode_upper_bound(A, c * B, tau, search)
             own.append(b["worst_sequence"])
             cands = [(b["upper_bound"], b["worst_sequence"])]
-            cands += [(bounds.sequence_rate(A, c * B, bounds.parse_runs(t)), t) for t in found]
+            cands += [(rate(k, t), t) for t in found]
             mode_best = min(cands, key=lambda x: x[0])
             if best is None or mode_best[0] < best[0]:
                 best = mode_best
