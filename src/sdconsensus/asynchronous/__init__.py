@@ -39,6 +39,7 @@ from sdconsensus.asynchronous.experiment import (
     async_monte_carlo,
     bracket_rows,
     disagreement_norm,
+    solve_line,
     summary_row,
 )
 from sdconsensus.asynchronous.forward import (
@@ -95,5 +96,5 @@ __all__ = [
     "broadcast_events", "broadcast_instants", "broadcast_vector", "certify_async",
     "check_async_certificate", "check_async_variant", "cyclic_gaps", "describe",
     "disagreement_norm", "periodic_schedule_rate", "schedule_instants", "separable_blocks",
-    "simulate_async", "summary_row", "vertex_matrices",
+    "simulate_async", "solve_line", "summary_row", "vertex_matrices",
 ]

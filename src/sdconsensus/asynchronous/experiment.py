@@ -87,6 +87,15 @@ def async_monte_carlo(adj, variant: str, settings: AsyncSettings | None = None,
     return rows
 
 
+def solve_line(alpha, test, seconds) -> str:
+    """One progress line of a certificate search: the rate tried (1/s), whether the
+    solve ``test`` (an :class:`~sdconsensus.engine.Test`) certified it, its margin, and
+    the ``seconds`` since the search began."""
+    return (f"  alpha={alpha:.6f}: "
+            f"{'certified' if test.certificate is not None else 'not certified'} "
+            f"(margin {test.margin}, {seconds:.1f} s)")
+
+
 def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
                      spec: str = "", progress=None, h_min: float = 0.0) -> dict:
     """What the pipeline and the CLI report for one graph and variant.
@@ -134,11 +143,9 @@ def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
     cap = max(float(bound["rate"]), s.tol)
     cert = None
 
-    def solved(alpha, test, start=t0):
+    def solved(alpha, test):
         # a solve takes seconds on six agents: one line each, so a long job shows progress
-        say(f"  alpha={alpha:.6f}: "
-            f"{'certified' if test.certificate is not None else 'not certified'} "
-            f"(margin {test.margin}, {time.perf_counter() - start:.1f} s)")
+        say(solve_line(alpha, test, time.perf_counter() - t0))
 
     if certify and variant == "full" and h_min > 0 and bound["rate"] > 0:
         from sdconsensus.asynchronous.clocked import certify_clocked_with

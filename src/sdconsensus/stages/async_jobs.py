@@ -12,6 +12,7 @@ from sdconsensus.asynchronous import (
     async_intervals,
     describe,
     simulate_async,
+    solve_line,
     summary_row,
 )
 from sdconsensus.simulate import initial_conditions
@@ -114,9 +115,7 @@ def asynchronous_clocked(*, bracket, clocked, asynchronous, spec, min_interval, 
                  spec, s.tau_bar, h_min, cap)
 
         def progress(alpha, test):
-            log.info("  alpha=%.6f: %s (margin %s, %.1f s)", alpha,
-                     "certified" if test.certificate is not None else "not certified",
-                     test.margin, time.perf_counter() - start)
+            log.info(solve_line(alpha, test, time.perf_counter() - start))
 
         res = certify_clocked_with(adj, "full", s, h_min, cap, progress=progress)
         out.update(attempted=True, certified=res.alpha, solves=res.n_solves,
