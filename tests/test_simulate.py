@@ -173,3 +173,53 @@ def test_repeated_intervals_use_kept_maps_with_unchanged_results(monkeypatch, rn
     for a, b in [(kept.x, fresh.x), (kept.v, fresh.v), (kept.t, fresh.t)]:
         assert np.array_equal(a, b)
     assert calls[0] == (1 if store == "final" else 4)  # offsets: dense points and the end
+
+
+@pytest.mark.parametrize("store", ["dense", "final"])
+@pytest.mark.parametrize("variant", ["full", "position", "self_sampled",
+                                     "self_sampled_position"])
+def test_small_network_dense_maps_agree_with_the_per_agent_path(monkeypatch, rng, variant,
+                                                                store):
+    """A network of at most DENSE_NETWORK_MAX agents steps by one dense map of its whole
+    state; with the threshold at 0 the same run takes the per-agent path (sparse product,
+    2 × 2 maps): the two agree to rounding, times and held states included."""
+    import sdconsensus.simulate as sim
+
+    adj = graphs.from_spec("ring:7").adjacency
+    x0, v0 = initial_conditions(rng, 7)
+    h = np.concatenate([sampling_intervals(rng, 1.0, 10.0), np.tile([0.4, 1e-3], 300)])
+    built = spy(monkeypatch, sim, "_network_maps")
+    dense = sim.simulate(adj, KP, KD, variant, x0, v0, h, dense=4, store=store)
+    assert len(built) == np.unique(h).size  # the dense path, one map per interval
+    monkeypatch.setattr(sim, "DENSE_NETWORK_MAX", 0)
+    agents = sim.simulate(adj, KP, KD, variant, x0, v0, h, dense=4, store=store)
+    assert len(built) == np.unique(h).size  # and not on the per-agent path
+    assert dense.x.shape == agents.x.shape == ((h.size * 4 + 1, 7) if store == "dense"
+                                               else (2, 7))
+    for a, b in [(dense.x, agents.x), (dense.v, agents.v), (dense.x_held, agents.x_held),
+                 (dense.v_held, agents.v_held)]:
+        scale = np.abs(b).max()
+        assert scale > 0.1  # not a run that decayed to nothing
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * scale)
+    assert np.array_equal(dense.t, agents.t)
+    assert np.array_equal(dense.t_samples, agents.t_samples)
+
+
+def test_dense_network_maps_kept_within_their_byte_budget(monkeypatch, rng):
+    """The dense maps are kept up to NETWORK_MAPS_BYTES: with room for one interval's
+    maps only, a sequence of two distinct intervals recomputes the second one each time
+    and gives the same states bit for bit."""
+    import sdconsensus.simulate as sim
+
+    adj = graphs.from_spec("paper").adjacency
+    x0, v0 = initial_conditions(rng, 6)
+    h = np.tile([0.9, 0.01], 20)
+    calls = spy(monkeypatch, sim, "input_maps", lambda A, s: len(s))
+    roomy = sim.simulate(adj, KP, KD, "full", x0, v0, h, dense=2)
+    assert len(calls) == 2
+    calls.clear()
+    one_map = 8 * 3 * 4 * 6 * 6  # offsets (2 dense points and the end) × (2n)² doubles
+    monkeypatch.setattr(sim, "NETWORK_MAPS_BYTES", one_map)
+    tight = sim.simulate(adj, KP, KD, "full", x0, v0, h, dense=2)
+    assert len(calls) == 1 + 20  # the first interval kept, the second recomputed
+    assert np.array_equal(roomy.x, tight.x) and np.array_equal(roomy.v, tight.v)

@@ -8,7 +8,9 @@ modes' factors (:func:`modes.mode_parameter`): ``M = W`` in the paper's protocol
 ``M = W − I`` in the self-sampled one (the agent's own sampled state enters).  This is solved
 in closed form: ``y_i(t_k + s) = e^{As} y_i(t_k) + g(s) u_i`` with
 ``g(s) = ∫_0^s e^{Ar} dr [0, 1]ᵀ``, both read off one 3×3 matrix exponential, so
-``W`` enters only through one sparse matrix–vector product per interval.
+``W`` enters only through one sparse matrix–vector product per interval.  A small network
+(:data:`DENSE_NETWORK_MAX` agents) instead steps by the dense map of its whole state,
+built from the same exponentials.
 """
 
 from __future__ import annotations
@@ -26,6 +28,12 @@ from sdconsensus.settings import SimulationSettings
 SAMPLING_LAWS = ("uniform", "periodic")
 #: distinct sampling intervals whose exact maps one simulation keeps
 MAPS_CACHE = 4096
+#: networks of at most this many agents step by one dense map of the whole state
+#: ``(x, v)`` per interval (one matrix product a step instead of a sparse product and a
+#: dozen small array operations; about ten times faster on a replayed burst sequence)
+DENSE_NETWORK_MAX = 32
+#: and keep those maps up to this many bytes in all
+NETWORK_MAPS_BYTES = 64 * 2**20
 
 
 @dataclasses.dataclass
@@ -184,7 +192,17 @@ def simulate(adj, kp: float, kd: float, variant: str, x0, v0, intervals,
 
     intervals = np.asarray(intervals, float)
     frac = np.arange(dense) / dense if store == "dense" else np.zeros(0)
+    n = np.shape(x0)[0]
     cache = {}
+    if n <= DENSE_NETWORK_MAX:
+        # u = Q z for the stacked state z = (x, v): Q = M [k_p I, k_d I]
+        Mq = slope * W.toarray() + shift * np.eye(n)
+        Q = np.hstack([kp_send * Mq, kd_send * Mq])
+        eye = np.eye(n)
+        keep = max(1, NETWORK_MAPS_BYTES // (8 * (frac.size + 1) * 4 * n * n))
+    else:
+        Q = None
+        keep = MAPS_CACHE
 
     def maps(h):
         # a replayed sequence repeats a few intervals tens of thousands of times: one
@@ -192,11 +210,14 @@ def simulate(adj, kp: float, kd: float, variant: str, x0, v0, intervals,
         # without the cache
         hit = cache.get(h)
         if hit is None:
-            hit = input_maps(A, np.concatenate([frac * h, [h]]))
-            if len(cache) < MAPS_CACHE:
+            E, g = input_maps(A, np.concatenate([frac * h, [h]]))
+            hit = (E, g) if Q is None else _network_maps(E, g, Q, eye)
+            if len(cache) < min(MAPS_CACHE, keep):
                 cache[h] = hit
         return hit
 
+    if Q is not None:
+        return _simulate_dense(maps, x0, v0, intervals, frac, store)
     x = np.array(x0, float)
     v = np.array(v0, float)
     n, K = x.size, intervals.size
@@ -231,6 +252,47 @@ def simulate(adj, kp: float, kd: float, variant: str, x0, v0, intervals,
     x_held[K], v_held[K] = x, v
     t_out[-1], x_out[-1], v_out[-1] = t_samples[-1], x, v
     return Simulation(t_out, x_out, v_out, t_samples, x_held, v_held, intervals)
+
+
+def _network_maps(E, g, Q, eye):
+    """The maps ``z ↦ F_s z`` of the stacked network state ``z = (x, v)`` over the
+    offsets of ``E`` (shape (k, 2, 2)) and ``g`` (shape (k, 2)) with the input ``u = Q z``
+    held: ``F_s = E_s ⊗ I + g_s ⊗ Q`` (shape (k, 2n, 2n))."""
+    n = eye.shape[0]
+    F = np.empty((E.shape[0], 2 * n, 2 * n))
+    for a in range(2):
+        for b in range(2):
+            F[:, a * n:(a + 1) * n, b * n:(b + 1) * n] = E[:, a, b, None, None] * eye
+        F[:, a * n:(a + 1) * n, :] += g[:, a, None, None] * Q
+    return F
+
+
+def _simulate_dense(maps, x0, v0, intervals, frac, store):
+    """:func:`simulate` for small networks: one product of a dense ``(k, 2n, 2n)`` map
+    with the stacked state per interval (``maps(h)``, cached by the caller)."""
+    z = np.concatenate([np.asarray(x0, float), np.asarray(v0, float)])
+    n, K, dense = z.size // 2, intervals.size, frac.size
+    t_samples = np.concatenate([[0.0], np.cumsum(intervals)])
+    if store == "final":
+        first = z.copy()
+        for h in intervals:
+            z = maps(h)[-1] @ z
+        t2 = t_samples[[0, -1]]
+        zs = np.stack([first, z])
+        return Simulation(t2, zs[:, :n], zs[:, n:], t2, zs[:, :n], zs[:, n:], intervals)
+    held = np.empty((K + 1, 2 * n))
+    out = np.empty((K * dense + 1, 2 * n))
+    for k, h in enumerate(intervals):
+        held[k] = z
+        zs = maps(h) @ z
+        out[k * dense:(k + 1) * dense] = zs[:-1]
+        z = zs[-1]
+    held[K] = out[-1] = z
+    t_out = np.empty(K * dense + 1)
+    t_out[:-1] = (t_samples[:-1, None] + frac[None, :] * intervals[:, None]).ravel()
+    t_out[-1] = t_samples[-1]
+    return Simulation(t_out, out[:, :n], out[:, n:], t_samples, held[:, :n], held[:, n:],
+                      intervals)
 
 
 def disagreement(states, pi):
