@@ -162,6 +162,7 @@ design:
   tol: 1.0e-4
   compare: [1.0, 2.0]
   widen: 1           # an optimum on the box's edge widens the box tenfold there, once
+  polish: 24         # gain points of the polish on the tight rate (polar), about 1 s each
 
 figures:
   width: 6.4   # in

@@ -131,6 +131,8 @@ DOMAINS = {
                            "refinement)", integer=True),
     "design_evaluations": Domain(0, 100000, "", "gain points certified by the refinement",
                                  integer=True),
+    "design_polish": Domain(0, 1000, "", "gain points of the design's polish on the tight "
+                            "footing (each about a second)", integer=True),
 }
 
 #: a decay rate is fitted on at least this many τ̄ of simulated time

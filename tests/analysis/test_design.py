@@ -59,10 +59,25 @@ def lines():
 
 @pytest.fixture(scope="module")
 def result(lines):
+    """The certificate search alone (no polish: :func:`polished` tests it)."""
     return design.design_gains("paper", VARIANT,
                                DesignSettings(tau_bar=TAU, methods="derived", kp_range=BOX,
-                                              kd_range=BOX, grid=9),
+                                              kd_range=BOX, grid=9, polish=0),
                                CertificationSettings(tol=TOL), progress=lines.append)
+
+
+@pytest.fixture(scope="module")
+def polish_lines():
+    return []
+
+
+@pytest.fixture(scope="module")
+def polished(polish_lines):
+    """A short certificate search, then the polish on the tight footing."""
+    return design.design_gains("paper", VARIANT,
+                               DesignSettings(tau_bar=TAU, methods="derived", grid=5,
+                                              max_evaluations=20, polish=16),
+                               CertificationSettings(tol=TOL), progress=polish_lines.append)
 
 
 @pytest.fixture(scope="module")
@@ -143,7 +158,8 @@ def test_accounting_and_progress(result, lines):
 
 def test_deterministic_and_graph_forms():
     kw = (DesignSettings(tau_bar=TAU, methods="derived", grid=3, max_evaluations=12,
-                         compare=None), CertificationSettings(tol=TOL), SearchSettings(n_grid=50))
+                         compare=None, polish=0), CertificationSettings(tol=TOL),
+          SearchSettings(n_grid=50))
     a = design.design_gains("paper", VARIANT, *kw)
     b = design.design_gains(LAMS, VARIANT, *kw)
     assert (a.kp, a.kd, a.alpha, a.n_solves) == (b.kp, b.kd, b.alpha, b.n_solves)
@@ -169,6 +185,8 @@ def test_deterministic_and_graph_forms():
     (dict(min_step=0.0), "min_step"),
     (dict(starts=0), "starts"),
     (dict(max_evaluations=-1), "max_evaluations"),
+    (dict(polish=-1), "polish"),
+    (dict(polish=1001), "polish"),
     (dict(progress="loud"), "progress"),
     (dict(search=3), "search: 3 is not a SearchSettings"),
     (dict(h_min=2.0), "h_min"),
@@ -212,6 +230,54 @@ def test_both_gains_are_judged_on_the_tight_footing(result):
     assert result.tight_speedup == pytest.approx(t["lower"] / ct["lower"])
     # the cheap footing flatters the design: its speed-up shrinks once both are tight
     assert result.speedup > result.tight_speedup
+
+
+def test_the_polish_proposes_the_best_tight_rate(polished, polish_lines):
+    """The derived LMI is loose near the paper's gains (0.1418 against a bound of 0.296),
+    so its optimum misleads; the polish maximises the tight rate (polar, refined) from the
+    better of the two points and proposes gains faster than the paper's on that footing.
+    The proposal is rechecked: its bound independently, its tight rate by an independent
+    network certification with the polar family of the refinement's order."""
+    p = polished
+    assert p.proposed_by == "tight polish" and 0 < p.polish_evaluations <= 16
+    t, ct = p.tight, p.compare_tight
+    assert t["lower_method"].startswith("polar:") and ct["lower_method"].startswith("polar:")
+    assert t["lower"] > ct["lower"] >= 0.2929 and p.tight_speedup > 1.0
+    assert p.tight_speedup == pytest.approx(t["lower"] / ct["lower"])
+    # the polish path starts at the better of the two points and only goes up, to the proposal
+    assert p.polish[0][:2] == (1.0, 2.0) and p.polish[0][2] == ct["lower"]
+    assert all(b[2] > a[2] for a, b in zip(p.polish, p.polish[1:], strict=False))
+    assert p.polish[-1] == (p.kp, p.kd, t["lower"])
+    ub = _reference_bound(p.kp, p.kd)
+    assert p.upper_bound.upper_bound == pytest.approx(ub, abs=1e-12)
+    assert t["lower"] <= t["upper"] <= ub + 1e-12 and p.consistent is True
+    order = int(t["lower_method"].split(":")[1])
+    lams, cs = _modes()
+    A, B = modes.system_matrices(p.kp, p.kd, VARIANT)
+    fam = families.make("polar", A, B, TAU, CertificationSettings(order=order))
+    ubs = [bounds.mode_upper_bound(A, c * B, TAU)["upper_bound"] for c in cs]
+    again, _ = certify.network_max_alpha(fam, cs, ubs, tol=1e-4)
+    assert again == pytest.approx(t["lower"], abs=2e-3)
+    # the cheap certificate at the proposal is its own, below the tight one
+    assert p.alpha == pytest.approx(_reference_rate(p.kp, p.kd), abs=TOL)
+    assert p.alpha < t["lower"]
+    assert sum(line.startswith("polish point") for line in polish_lines) >= p.polish_evaluations
+    assert any(line.startswith("the polish proposes") for line in polish_lines)
+    rec = p.to_dict()
+    json.dumps(rec, allow_nan=False)
+    assert rec["polish"][-1] == [p.kp, p.kd, t["lower"]]
+    row = tables.design_row(dict(rec, graph="paper"))
+    assert row["proposed_by"] == "tight polish" and row["polish_points"] == p.polish_evaluations
+
+
+def test_the_polish_runs_only_where_the_cheap_certificate_may_mislead():
+    tight = dict(lower=0.3, refined="no")
+    assert not design._needs_polish(tight, dict(lower=0.2, refined="met"))
+    assert not design._needs_polish(tight, None)
+    assert design._needs_polish(dict(tight, refined="met"), None)
+    assert design._needs_polish(dict(tight, refined="budget"), dict(lower=0.1))
+    assert design._needs_polish(tight, dict(lower=0.31, refined="met"))
+    assert design._needs_polish(dict(lower=None, refined="no"), dict(lower=0.01))
 
 
 def test_an_optimum_on_the_box_edge_widens_the_box():

@@ -71,18 +71,26 @@ def test_bound_records(capsys):
 
 @pytest.mark.xdist_group("cli_commands")
 def test_design_command_finds_the_optimum_and_compares_with_the_paper(capsys, shared_commands):
-    """The README's design (derived, the default 9 x 9 grid) beats the paper's gains and
-    reports both; its records are computed once for this test and the README's."""
+    """The README's design (derived, the default 9 x 9 grid, the default polish) beats the
+    paper's gains on the tight footing and reports both; its records are computed once for
+    this test and the README's.  The derived LMI is loose near the paper's gains (0.1418
+    against a bound of 0.2961), so its own optimum (0.2204) misleads: the polish on the
+    tight rate (polar) proposes gains near (1.26, 1.96)."""
     assert main(["design", "--graph", "paper", "--tau-bar", "1", "--variant", "full",
                  "--method", "derived", "--json"]) == 0
     rec = json.loads(capsys.readouterr().out)
     assert rec["compare"]["kp"] == 1.0 and rec["compare"]["kd"] == 2.0
     assert rec["compare"]["alpha"] == pytest.approx(0.1418, abs=1.5e-3)
-    assert rec["alpha"] > rec["compare"]["alpha"] + 0.05
+    assert rec["proposed_by"] == "tight polish" and 0 < rec["polish_evaluations"] <= 24
+    t, ct = rec["tight"], rec["compare_tight"]
+    assert t["lower"] > ct["lower"] >= 0.2929 and t["lower"] == pytest.approx(0.3008, abs=1e-3)
+    assert rec["tight_speedup"] == pytest.approx(t["lower"] / ct["lower"])
+    assert t["upper"] <= rec["upper_bound"]["upper_bound"] + 1e-12
     assert rec["alpha"] <= rec["upper_bound"]["upper_bound"] + 1e-6
     assert rec["speedup"] == pytest.approx(rec["alpha"] / rec["compare"]["alpha"])
     assert len(rec["landscape"]) == 9 and len(rec["landscape"][0]) == 9
-    assert rec["alpha"] == pytest.approx(0.2204, abs=1e-3)
+    # the certificate search's optimum, before the polish, is on its path
+    assert rec["path"][-1][2] == pytest.approx(0.2204, abs=1e-3)
 
 
 @pytest.mark.xdist_group("async_paper")

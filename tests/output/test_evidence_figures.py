@@ -54,9 +54,19 @@ def test_design_figure_fits_and_marks_both_gains(drawn):
     assert problems == []
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert "not certified" in labels
-    assert any(t.startswith("designed: $k_p$ = 0.7, $k_d$ = 2.3") for t in labels), labels
-    assert any(t.startswith("compared: $k_p$ = 1, $k_d$ = 2") for t in labels), labels
+    assert "designed (certificate search): $k_p$ = 0.7, $k_d$ = 2.3, $\\alpha$ = 0.2700" in labels
+    assert "compared: $k_p$ = 1, $k_d$ = 2, $\\alpha$ = 0.1400" in labels
     assert fig.axes[0].get_title().startswith("Gain design: graph paper")
+    # a polish's proposal: both points with their tight rates (the best valid certificates)
+    tight = dict(rec, proposed_by="tight polish", alpha=None,
+                 tight=dict(lower=0.30011, lower_method="polar:8"),
+                 compare_tight=dict(lower=0.29323, lower_method="polar:8"))
+    evidence_figures.design_figure(tight, [])
+    assert drawn[1][1] == []  # the longer labels still fit
+    labels = [t.get_text() for t in drawn[1][0].legends[0].get_texts()]
+    assert ("designed (tight polish): $k_p$ = 0.7, $k_d$ = 2.3, $\\alpha$ = 0.3001 (polar:8)"
+            in labels), labels
+    assert "compared: $k_p$ = 1, $k_d$ = 2, $\\alpha$ = 0.2932 (polar:8)" in labels
 
 
 def test_async_decay_figure_fits(drawn):

@@ -17,9 +17,10 @@ from sdconsensus.settings import (
 )
 from sdconsensus.stages import design_jobs, graph_jobs
 
-#: a 2 × 2 grid without refinement, coarse tolerance: the job's record, not the optimum,
-#: is under test (the design itself: tests/analysis/test_design.py)
-DESIGN = DesignSettings(methods=("derived",), grid=(2, 2), refine=False, compare=(1.0, 2.0))
+#: a 2 × 2 grid without refinement or polish, coarse tolerance: the job's record, not the
+#: optimum, is under test (the design itself: tests/analysis/test_design.py)
+DESIGN = DesignSettings(methods=("derived",), grid=(2, 2), refine=False, compare=(1.0, 2.0),
+                        polish=0)
 CERT = CertificationSettings(tol=1e-2)
 SEARCH = SearchSettings(n_grid=50, sequence_length=1, search_length=0)
 #: a wide target: the tight comparison is assembled, not refined (tests/analysis)

@@ -552,6 +552,14 @@ properties:
           the gains' domain) and the refinement continues from it (0: never).
         type: integer
         x-domain: design_widen
+      polish:
+        description: >
+          Gain points of the final polish, a Nelder-Mead run on the tight rate (the best
+          valid certificate, polar included) from the better of the designed and the
+          compared gains; it runs where the cheap certificates may have misled the search
+          (0: never).
+        type: integer
+        x-domain: design_polish
   figures:
     type: object
     additionalProperties: false

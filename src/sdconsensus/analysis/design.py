@@ -31,8 +31,14 @@ certificate stands against the true rate.  Both points are then judged on the sa
 footing, the tight one: their brackets are refined (:func:`refinement.refine_network`,
 polar certificates included) to the bracket target, and ``tight_speedup`` compares the
 refined lower sides.  A design whose cheap certificate looks better than the paper's
-gains can be slower in truth; the tight comparison says so.  Nothing is random (the bound's sequence
-search is seeded) and nothing is cached beyond one call.
+gains can be slower in truth, where the cheap certificates are loose.  So when the
+designed gains' bracket needed refining, or the compared gains are faster on the tight
+footing, a last step polishes the *tight rate* itself (the refined lower side, a proved
+certificate; :mod:`sdconsensus.analysis.design_tight`): one bounded Nelder–Mead run of at
+most ``polish`` points from the better of the two, with a simplex of a quarter grid
+cell.  The best point on the tight footing is then the proposal (``proposed_by`` says
+which step found it).  Nothing is random (the bound's sequence search is seeded) and
+nothing is cached beyond one call.
 """
 
 from __future__ import annotations
@@ -45,7 +51,8 @@ import time
 import numpy as np
 
 from sdconsensus import domains
-from sdconsensus.analysis import mode_tables, refinement
+from sdconsensus.analysis import mode_tables
+from sdconsensus.analysis.design_tight import TightEvaluator, tight_bracket
 from sdconsensus.analysis.network_rate import (
     NetworkBound,
     NetworkRate,
@@ -81,7 +88,9 @@ class GainDesign:
     kp, kd : float or None
         The designed gains (``None`` if no grid point was certified).
     alpha : float or None
-        Their certified network rate (1/s).
+        Their cheap certified network rate (1/s; the methods').  A proposal of the
+        polish (``proposed_by``) is judged by ``tight`` instead: its cheap rate may be
+        lower, or ``None`` where only the tight footing certifies it.
     binding_lambda : float or None
         Eigenvalue of the mode that binds ``alpha``.
     method : str or None
@@ -123,6 +132,14 @@ class GainDesign:
         The final search box ``((kp_lo, kp_hi), (kd_lo, kd_hi))``.
     widened : int
         How often the box was widened because the optimum lay on its edge.
+    proposed_by : str
+        ``"certificate search"`` (the optimum of the cheap certificates) or ``"tight
+        polish"`` (the best tight rate found by the polish, which may be the compared
+        gains themselves).
+    polish : tuple of (kp, kd, tight rate)
+        The polish's accepted points, from its start (empty: no polish).
+    polish_evaluations : int
+        Gain points evaluated on the tight footing by the polish.
     """
 
     graph: str | None
@@ -154,6 +171,9 @@ class GainDesign:
     tight_speedup: float | None = None
     box: tuple | None = None
     widened: int = 0
+    proposed_by: str = "certificate search"
+    polish: tuple = ()
+    polish_evaluations: int = 0
 
     def to_dict(self) -> dict:
         """JSON-ready: arrays as lists (NaN as ``None``), records as dicts."""
@@ -164,7 +184,7 @@ class GainDesign:
                 v = dataclasses.asdict(v)
             elif isinstance(v, np.ndarray):
                 v = np.where(np.isnan(v), None, v).tolist() if v.dtype.kind == "f" else v.tolist()
-            elif f.name == "path":
+            elif f.name in ("path", "polish"):
                 v = [list(p) for p in v]
             elif isinstance(v, tuple):
                 v = list(v)
@@ -429,11 +449,49 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
     b = BracketSettings() if bracket is None else bracket
     tight = cmp_tight = tight_speedup = None
     if best is not None:
-        tight = _tight(ev, best, bound, b, c, search)
+        tight = tight_bracket(ev, best, bound, b, c, search)
         say(f"tight bracket at the design: {tight}")
     if cmp_rate is not None:
-        cmp_tight = _tight(ev, cmp_rate, cmp_bound, b, c, search)
+        cmp_tight = tight_bracket(ev, cmp_rate, cmp_bound, b, c, search)
         say(f"tight bracket at the comparison gains: {cmp_tight}")
+
+    # 5. the polish on the tight footing, where the cheap certificates may mislead
+    proposed_by, polish, tev = "certificate search", [], TightEvaluator(ev, b, c, search)
+    if d.polish and tight is not None and _needs_polish(tight, cmp_tight):
+        designed = tev.add(best, bound, tight)
+        pts = [designed] + ([tev.add(cmp_rate, cmp_bound, cmp_tight)] if cmp_tight else [])
+        state = {"best": max(pts, key=lambda p: -math.inf if p.alpha is None else p.alpha)}
+        polish.append((state["best"].kp, state["best"].kd, state["best"].alpha))
+        say(f"polish on the tight footing from kp = {state['best'].kp:.5g}, kd = "
+            f"{state['best'].kd:.5g} (tight rate {_fmt(state['best'].alpha)}), at most "
+            f"{d.polish} points")
+        polish_start = time.perf_counter()
+
+        def on_tight(p):
+            if _better(p.alpha, state["best"].alpha):
+                state["best"] = p
+                polish.append((p.kp, p.kd, p.alpha))
+            say(f"polish point {tev.n_evaluations}/{d.polish}: kp = {p.kp:.5g}, kd = "
+                f"{p.kd:.5g}: [{_fmt(p.alpha)}, {p.bracket['upper']:.6g}] "
+                f"({p.bracket['lower_method']}); best {_fmt(state['best'].alpha)} "
+                f"({time.perf_counter() - polish_start:.1f} s)")
+
+        lo, hi = np.log([r[0] for r in box_ranges]), np.log([r[1] for r in box_ranges])
+        _nelder_mead(tev, np.log([state["best"].kp, state["best"].kd]), 0.25 * cell,
+                     (lo, hi), d.min_step, tol, d.polish, on_tight)
+        top = state["best"]
+        if _better(top.alpha, designed.alpha):
+            best, bound, tight, proposed_by = top.rate, top.bound, top.bracket, "tight polish"
+            consistent = mode_tables.is_consistent(top.alpha, bound.upper_bound)
+            speedup = (best.alpha / cmp_rate.alpha if best.alpha is not None and cmp_rate
+                       is not None and cmp_rate.alpha and cmp_rate.alpha > 0 else None)
+            same = cmp_gains is not None and (top.kp, top.kd) == (cmp_rate.kp, cmp_rate.kd)
+            say(f"the polish proposes kp = {top.kp:.5g}, kd = {top.kd:.5g}: tight rate "
+                f"{_fmt(top.alpha)} ({top.bracket['lower_method']}) against "
+                f"{_fmt(designed.alpha)} at the certificate search's optimum"
+                + (" (the compared gains themselves)" if same else ""))
+        else:
+            say("the polish found no better tight rate than the certificate search's optimum")
     if tight and cmp_tight and tight["lower"] is not None and cmp_tight["lower"]:
         tight_speedup = tight["lower"] / cmp_tight["lower"]
     wall = time.perf_counter() - start
@@ -452,7 +510,17 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
         refine_runs=runs, n_evaluations=ev.n_evaluations, n_solves=ev.n_solves,
         solver_failures=ev.solver_failures, wall_time=wall, tight=tight,
         compare_tight=cmp_tight, tight_speedup=tight_speedup,
-        box=tuple(tuple(float(v) for v in r) for r in box_ranges), widened=widened)
+        box=tuple(tuple(float(v) for v in r) for r in box_ranges), widened=widened,
+        proposed_by=proposed_by, polish=tuple(polish), polish_evaluations=tev.n_evaluations)
+
+
+def _needs_polish(tight, cmp_tight):
+    """Whether the designed gains' cheap certificate may have misled the search: their
+    bracket needed refining (the cheap certificate was loose there), or the compared
+    gains are faster on the tight footing."""
+    if tight["refined"] != "no":
+        return True
+    return bool(cmp_tight) and _better(cmp_tight["lower"], tight["lower"])
 
 
 #: the gains' domain (:data:`domains.DOMAINS`): a box never widens beyond it
@@ -473,18 +541,3 @@ def _widened(ranges, sides):
         new[g][side] = (min(new[g][side] * 10.0, GAIN_LIMITS[1]) if side
                         else max(new[g][side] / 10.0, GAIN_LIMITS[0]))
     return new
-
-
-def _tight(ev, rate: NetworkRate, bound: NetworkBound, bracket, certification, search):
-    """The refined bracket of the network at ``rate``'s gains (a plain dict)."""
-    from sdconsensus.modes import system_matrices
-
-    A, B = system_matrices(rate.kp, rate.kd, ev.variant)
-    # a certificate above the bound is no result: the tight bracket starts without it
-    ok = mode_tables.is_consistent(rate.alpha, bound.upper_bound, bracket.soundness_tol)
-    start = refinement.Bracket(rate.alpha if ok else None, rate.binding_method if ok else None,
-                               bound.upper_bound, bound.worst_sequence)
-    res, _ = refinement.refine_network(A, B, ev.params, ev.lams, ev.tau_bar, start,
-                                       bracket.target, bracket, certification, search)
-    return {"lower": res.lower, "lower_method": res.lower_method, "upper": res.upper,
-            "width": res.width, "refined": res.refined}

@@ -358,8 +358,12 @@ def cmd_design(args):
     lams, _ = distinct_modes(eig)
     points = args.grid[0] * args.grid[1] + DesignSettings().max_evaluations // 4
     secs = points * lams.size * sum(domains.SECONDS_PER_MODE[m] for m in args.method)
+    # the polish: a bound and a polar certificate of the binding mode per point
+    secs += args.polish * (lams.size * domains.SECONDS_PER_BOUND
+                           + domains.SECONDS_PER_MODE["polar"])
     domains.check_work(secs, args.max_seconds, f"design over {int(args.grid[0])}x"
-                       f"{int(args.grid[1])} gains x {lams.size} mode(s)")
+                       f"{int(args.grid[1])} gains x {lams.size} mode(s)"
+                       + (f" and a polish of {args.polish} points" if args.polish else ""))
     try:
         res = design.design_gains(eig, args.variant, DesignSettings.from_args(args),
                                   CertificationSettings.from_args(args), SearchSettings(),

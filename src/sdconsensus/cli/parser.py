@@ -329,6 +329,10 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar="KP,KD", help="gains to compare with (default the paper's 1,2)")
     d.add_argument("--tol", type=_number("tol", "--tol"), default=CERT.tol, metavar="X",
                    help="search tolerance on α in 1/s (default 1e-4)")
+    d.add_argument("--polish", type=_count("--polish", 0, 1000), default=DESIGN.polish,
+                   metavar="N", help="gain points of the final polish on the tight rate "
+                   "(polar included, about 1 s each), where the cheap certificates may "
+                   f"mislead; 0: none (default {DESIGN.polish})")
     _budget_and_json(d)
     a = add("async", "asynchronous exchange (each agent broadcasts at its own instants): "
                      "certificate, slowest periodic schedule and Monte Carlo rates")

@@ -236,11 +236,14 @@ def print_design(rec, seconds):
         print(f"designed gains: kp = {rec['kp']:.4g}, kd = {rec['kd']:.4g}: alpha = "
               f"{_num(rec['alpha'], d)} 1/s ({rec['method']}, binding lambda = "
               f"{_lam(rec['binding_lambda'])}), bound {_num(ub.get('upper_bound'), d)} 1/s")
+        if rec.get("proposed_by") == "tight polish":
+            print(f"proposed by the polish on the tight footing ({rec['polish_evaluations']} "
+                  "points): its cheap certificate is loose there, the tight one below")
     print(f"compared gains: kp = {cmp.get('kp'):g}, kd = {cmp.get('kd'):g}: alpha = "
           f"{_num(cmp.get('alpha'), d)} 1/s, bound "
           f"{_num((rec['compare_bound'] or {}).get('upper_bound'), d)} 1/s")
     if rec["speedup"] is not None:
-        print(f"certified speed-up: {rec['speedup']:.3f}x")
+        print(f"speed-up of the cheap certificates: {rec['speedup']:.3f}x")
     for name, t in (("designed", rec.get("tight")), ("compared", rec.get("compare_tight"))):
         if t:
             print(f"tight footing, {name} gains: the true rate lies in "

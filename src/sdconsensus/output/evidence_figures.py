@@ -154,7 +154,8 @@ def design_figure(record, paths, style=None):
 
     ``record`` is a :meth:`sdconsensus.analysis.design.GainDesign.to_dict` record: cells of the
     coarse log-spaced grid coloured by the certified network rate (grey: not certified),
-    the refined optimum as a star and the comparison gains (the paper's) as a circle.
+    the proposed gains as a star and the comparison gains (the paper's) as a circle, each
+    with its tight rate (the best valid certificate) where the record has it.
     """
     from matplotlib.colors import Normalize
     from matplotlib.lines import Line2D
@@ -187,17 +188,17 @@ def design_figure(record, paths, style=None):
         ax.plot(record["kd"], record["kp"], marker="*", ms=14, color="white", mec="k",
                 ls="none")
         handles.append(Line2D([], [], marker="*", ms=12, color="white", mec="k", ls="none",
-                              label=f"designed: $k_p$ = {record['kp']:.3g}, $k_d$ = "
-                                    f"{record['kd']:.3g}, $\\alpha$ = {record['alpha']:.4f}"))
+                              label=f"designed ({record.get('proposed_by', 'certificate search')})"
+                                    f": $k_p$ = {record['kp']:.3g}, $k_d$ = {record['kd']:.3g}, "
+                                    + _rate_label(record["alpha"], record.get("tight"))))
     cmp = record.get("compare") or {}
     if cmp.get("kp") is not None:
         ax.plot(cmp["kd"], cmp["kp"], marker="o", ms=9, mfc="none", mec="red", mew=2,
                 ls="none")
-        alpha = cmp.get("alpha")
         handles.append(Line2D([], [], marker="o", ms=8, mfc="none", mec="red", mew=2,
                               ls="none", label=f"compared: $k_p$ = {cmp['kp']:g}, $k_d$ = "
-                              f"{cmp['kd']:g}, $\\alpha$ = "
-                              + ("not certified" if alpha is None else f"{alpha:.4f}")))
+                              f"{cmp['kd']:g}, "
+                              + _rate_label(cmp.get("alpha"), record.get("compare_tight"))))
     ax.set_xlabel(r"derivative gain $k_d$")
     # horizontal, as a rotated k_p would be drawn glyph by glyph (figure_style.RATE_LABEL)
     ax.set_ylabel("$k_p$", rotation=0, ha="right", va="center")
@@ -206,6 +207,15 @@ def design_figure(record, paths, style=None):
                  f"({'+'.join(record['methods'])})", fontsize="medium")
     fitting_legend(fig, handles, [h.get_label() for h in handles], 1)
     save(fig, paths, s["dpi"])
+
+
+def _rate_label(alpha, tight):
+    """A gain point's rate for a legend: the tight one (the best valid certificate, with
+    its method) where the record has it, else the cheap certificate."""
+    lower = (tight or {}).get("lower")
+    if lower is not None:
+        return f"$\\alpha$ = {lower:.4f} ({tight['lower_method']})"
+    return "$\\alpha$ = " + ("not certified" if alpha is None else f"{alpha:.4f}")
 
 
 def async_decay_figure(runs, records, certs, paths, style=None):

@@ -271,7 +271,9 @@ def design_row(record) -> dict:
                 tight_method=tight.get("lower_method"), tight_width=tight.get("width"),
                 compare_tight_alpha=ct.get("lower"),
                 compare_tight_method=ct.get("lower_method"),
-                tight_speedup=record.get("tight_speedup"), widened=record.get("widened", 0))
+                tight_speedup=record.get("tight_speedup"), widened=record.get("widened", 0),
+                proposed_by=record.get("proposed_by", "certificate search"),
+                polish_points=record.get("polish_evaluations", 0))
 
 
 def _at_edge(record):

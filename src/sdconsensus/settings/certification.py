@@ -158,6 +158,8 @@ class DesignSettings(Settings):
     widen : int
         Times an optimum on the box's edge widens the box tenfold on that side (within
         the gains' domain) and the refinement continues from it.
+    polish : int
+        Gain points of the final polish on the tight footing (0: no polish).
     """
 
     tau_bar: float = setting("design", "tau_bar", default=1.0, domain="tau_bar")
@@ -173,6 +175,7 @@ class DesignSettings(Settings):
     max_evaluations: int = setting(default=400,
                                    domain="design_evaluations")
     widen: int = setting("design", "widen", default=1, domain="design_widen", flag="")
+    polish: int = setting("design", "polish", default=24, domain="design_polish")
 
     def check(self):
         from sdconsensus.families import check_valid_methods
