@@ -295,3 +295,49 @@ def test_every_bound_includes_the_limit_h_to_0_exactly():
     # with a minimum interval the limit is not admissible
     s = bounds.mode_upper_bound(A, Bd, 1.0, SearchSettings(h_min=0.1))
     assert s["worst_sequence"] != "0" and s["upper_bound"] > cont
+
+
+def _reference_descent(maps, lengths, start, size, sweeps):
+    """Coordinate descent on one row, written out: every letter at every position tried
+    by the explicit product of the whole sequence."""
+    cur = list(start[:size])
+
+    def rate(seq):
+        M = np.eye(maps.shape[-1])
+        for x in seq:
+            M = maps[x] @ M
+        return -np.log(np.abs(np.linalg.eigvals(M)).max()) / lengths[seq].sum()
+
+    best = rate(cur)
+    for _ in range(sweeps):
+        improved = False
+        for j in range(size):
+            vals = [rate(cur[:j] + [x] + cur[j + 1:]) for x in range(len(maps))]
+            k = int(np.argmin(vals))
+            if vals[k] < best - 1e-15:
+                cur[j], best, improved = k, vals[k], True
+        if not improved:
+            break
+    return best, cur
+
+
+@pytest.mark.parametrize("m", [2, 3])
+def test_batched_descent_matches_each_row_descended_alone(m):
+    """The batched coordinate descent (rows of several sizes; rows that a sweep leaves
+    alone stop while the others sweep on) gives every row what a plain descent of that row
+    alone gives, letters and rate."""
+    rng = np.random.default_rng(11)
+    K, L, S = 7, 5, 12
+    maps = rng.normal(size=(K, m, m)) * 0.6
+    lengths = rng.uniform(0.2, 1.5, K)
+    starts = rng.integers(0, K, size=(S, L))
+    sizes = rng.integers(1, L + 1, size=S)
+    vals, curs = bounds._descend_many(maps, lengths, starts, sweeps=8, sizes=sizes)
+    stopped_early = 0
+    for s in range(S):
+        want, letters = _reference_descent(maps, lengths, list(starts[s]), sizes[s], 8)
+        assert vals[s] == pytest.approx(want, rel=1e-9, abs=1e-12)
+        assert list(curs[s, :sizes[s]]) == letters and (curs[s, sizes[s]:] == -1).all()
+        stopped_early += _reference_descent(maps, lengths, list(starts[s]), sizes[s], 1)[1] \
+            == letters
+    assert 0 < stopped_early < S  # some rows were done after one sweep, others went on

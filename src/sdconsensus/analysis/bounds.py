@@ -150,22 +150,26 @@ def _descend_many(maps, lengths, starts, sweeps=8, sizes=None):
         dets = maps[:, 0, 0] * maps[:, 1, 1] - maps[:, 0, 1] * maps[:, 1, 0]
     best = _product_rates(ext, ext_len, cur)
     total = ext_len[cur].sum(axis=1)
-    active = np.ones(S, bool)
-    rows = np.arange(S)
-    eye = np.broadcast_to(np.eye(m), (S, m, m))
+    active = np.arange(S)  # the rows whose last sweep improved them (all, at first)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for _ in range(sweeps):
+            # a row that a whole sweep left alone stays as it is: only the others sweep
+            # again (each row's arithmetic is its own, so the results are unchanged)
+            c, u, b, tot = cur[active], used[active], best[active], total[active]
+            n = active.size
+            rows = np.arange(n)
+            eye = np.broadcast_to(np.eye(m), (n, m, m))
             # suffixes: after[j] = Φ(c_{L−1})…Φ(c_{j+1}), fixed during the sweep because
             # position j only changes positions ≤ j
             after = [None] * L
             acc = eye
             for j in range(L - 1, -1, -1):
                 after[j] = acc
-                acc = acc @ ext[cur[:, j]]
+                acc = acc @ ext[c[:, j]]
             before = eye  # Φ(c_{j−1})…Φ(c_0), with the letters already updated
-            improved = np.zeros(S, bool)
+            improved = np.zeros(n, bool)
             for j in range(L):
-                rest = total - ext_len[cur[:, j]]
+                rest = tot - ext_len[c[:, j]]
                 R = before @ after[j]
                 if m == 2:
                     tr = R.transpose(0, 2, 1).reshape(-1, 4) @ flat
@@ -177,15 +181,16 @@ def _descend_many(maps, lengths, starts, sweeps=8, sizes=None):
                 r /= rest[:, None] + lengths
                 k = np.argmin(r, axis=1)
                 val = r[rows, k]
-                take = active & used[:, j] & (val < best - 1e-15)
+                take = u[:, j] & (val < b - 1e-15)
                 if take.any():
-                    cur[take, j] = k[take]
-                    best = np.where(take, val, best)
-                    total = np.where(take, rest + lengths[k], total)
+                    c[take, j] = k[take]
+                    b = np.where(take, val, b)
+                    tot = np.where(take, rest + lengths[k], tot)
                     improved |= take
-                before = ext[cur[:, j]] @ before
-            active &= improved
-            if not active.any():
+                before = ext[c[:, j]] @ before
+            cur[active], best[active], total[active] = c, b, tot
+            active = active[improved]
+            if not active.size:
                 break
     cur[~used] = -1
     return best, cur
