@@ -202,10 +202,12 @@ def _descend(maps, lengths, start, sweeps=8):
     return float(val[0]), cur[0]
 
 
-def _constant_start(A, Bd, tau_bar, h_min):
+def _constant_start(A, Bd, tau_bar, h_min, base=None):
     """Constant sampling at the best interval, as a sequence (the continuous-time limit,
-    which is no sequence, becomes sampling at ``max(h_min, τ̄/1000)``)."""
-    base = constant_sampling_bound(A, Bd, tau_bar, h_min=h_min)
+    which is no sequence, becomes sampling at ``max(h_min, τ̄/1000)``); ``base`` is
+    :func:`constant_sampling_bound` on its default grid if the caller has it."""
+    if base is None:
+        base = constant_sampling_bound(A, Bd, tau_bar, h_min=h_min)
     h = base.h if base.h > 0 else max(h_min, tau_bar / 1000.0)
     return SequenceBound(sequence_rate(A, Bd, ((h, 1),)), ((h, 1),))
 
@@ -218,20 +220,21 @@ def _interval_grid(tau_bar, h_min, count):
 
 def sequence_bound(A, Bd, tau_bar, max_len=SearchSettings.sequence_length,
                    n_grid=SearchSettings.sequence_grid, refine=True, fine=400,
-                   h_min=0.0) -> SequenceBound:
+                   h_min=0.0, start=None) -> SequenceBound:
     """Smallest exact rate over periodic sequences of 1..``max_len`` intervals.
 
     All sequences on a grid of ``n_grid`` admissible intervals are tried (up to
     rotation); the best of each length is then refined by coordinate descent on a
     grid of ``fine`` intervals (each interval in turn takes its best value, until none
     improves).  Every rate is that of an actual sequence of exact maps, and the best
-    constant interval is among the candidates (:func:`_constant_start`).
+    constant interval is among the candidates (:func:`_constant_start`; ``start``, if
+    given, is that candidate, computed by the caller).
 
     Returns
     -------
     SequenceBound
     """
-    best = _constant_start(A, Bd, tau_bar, h_min)
+    best = _constant_start(A, Bd, tau_bar, h_min) if start is None else start
     if max_len < 2:
         return best
     h = _interval_grid(tau_bar, h_min, n_grid)
@@ -262,13 +265,14 @@ def sequence_bound(A, Bd, tau_bar, max_len=SearchSettings.sequence_length,
 
 def burst_bound(A, Bd, tau_bar, h_min=0.0, max_len=SearchSettings.search_length,
                 starts=SearchSettings.search_starts, seed=0, intervals=64,
-                burst_step=None, horizon=None) -> SequenceBound:
+                burst_step=None, horizon=None, start=None) -> SequenceBound:
     """Smallest exact rate found over periodic sequences of long intervals and bursts.
 
     The alphabet holds ``intervals`` admissible interval lengths and bursts of ``N``
     intervals ``δ`` (``δ = burst_step``, default ``max(h_min, τ̄/1000)``; ``N δ``
     geometric up to ``horizon``, default ``10 τ̄``).  From ``starts`` seeded random
-    sequences of each length ``2..max_len`` (and from the best constant interval), a
+    sequences of each length ``2..max_len`` (and from the best constant interval,
+    :func:`_constant_start`, or ``start`` if the caller has it), a
     coordinate descent gives each position in turn its best letter; each reported
     rate is that of the finite sequence found, computed exactly.
 
@@ -286,7 +290,7 @@ def burst_bound(A, Bd, tau_bar, h_min=0.0, max_len=SearchSettings.search_length,
     maps = np.concatenate([single, bursts])
     lengths = np.concatenate([h, delta * counts])
     letters = [(float(x), 1) for x in h] + [(float(delta), int(n)) for n in counts]
-    best = _constant_start(A, Bd, tau_bar, h_min)
+    best = _constant_start(A, Bd, tau_bar, h_min) if start is None else start
     rng = np.random.default_rng(seed)
     top = int(np.argmin(np.abs(h - tau_bar)))
     # from each length 2..max_len: constant sampling at τ̄, then random starts (drawn in
@@ -366,12 +370,18 @@ def mode_upper_bound(A, Bd, tau_bar, search: SearchSettings | None = None) -> di
     domains.check_growth(A, tau_bar)
     b = constant_sampling_bound(A, Bd, tau_bar, n_grid=s.n_grid, h_min=s.h_min)
     candidates = [((b.h, 1),)]  # b.h = 0: the limit h → 0
+    # both searches start from constant sampling on the default grid: computed once
+    start = None
+    if s.sequence_length > 1 or s.search_length > 1:
+        start = _constant_start(A, Bd, tau_bar, s.h_min,
+                                base=b if s.n_grid == DEFAULT_GRID else None)
     if s.sequence_length > 1:
         candidates.append(sequence_bound(A, Bd, tau_bar, max_len=s.sequence_length,
-                                         n_grid=s.sequence_grid, h_min=s.h_min).runs)
+                                         n_grid=s.sequence_grid, h_min=s.h_min,
+                                         start=start).runs)
     if s.search_length > 1:
         candidates.append(burst_bound(A, Bd, tau_bar, h_min=s.h_min, max_len=s.search_length,
-                                      starts=s.search_starts, seed=s.seed).runs)
+                                      starts=s.search_starts, seed=s.seed, start=start).runs)
     best = None
     for runs in candidates:
         text = format_sequence(runs)
