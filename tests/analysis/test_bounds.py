@@ -341,3 +341,15 @@ def test_batched_descent_matches_each_row_descended_alone(m):
         stopped_early += _reference_descent(maps, lengths, list(starts[s]), sizes[s], 1)[1] \
             == letters
     assert 0 < stopped_early < S  # some rows were done after one sweep, others went on
+
+
+@pytest.mark.parametrize("m", [2, 3])
+def test_grid_products_are_the_general_contraction(m):
+    """The sequence search's products over the grid, entry by entry for 2 × 2 matrices,
+    equal the general contraction bit for bit, row ``i * J + j`` being Φ_j P_i."""
+    rng = np.random.default_rng(3)
+    Phi, P = rng.normal(size=(5, m, m)), rng.normal(size=(7, m, m))
+    out = bounds._grid_products(Phi, P)
+    assert out.shape == (35, m, m)
+    assert np.array_equal(out, np.einsum("jab,ibc->ijac", Phi, P).reshape(-1, m, m))
+    np.testing.assert_allclose(out[2 * 5 + 3], Phi[3] @ P[2], rtol=1e-14)

@@ -218,6 +218,20 @@ def _interval_grid(tau_bar, h_min, count):
     return np.linspace(lo, tau_bar, count)
 
 
+def _grid_products(Phi, prods):
+    """``Phi[j] @ prods[i]`` for every pair, rows ``i * len(Phi) + j`` (shape (I·J, m, m));
+    2×2 matrices entry by entry (several times faster than the general contraction)."""
+    m = Phi.shape[-1]
+    if m != 2:
+        return np.einsum("jab,ibc->ijac", Phi, prods).reshape(-1, m, m)
+    out = np.empty((prods.shape[0], Phi.shape[0], 2, 2))
+    for a in range(2):
+        for c in range(2):
+            out[:, :, a, c] = (Phi[None, :, a, 0] * prods[:, None, 0, c]
+                               + Phi[None, :, a, 1] * prods[:, None, 1, c])
+    return out.reshape(-1, 2, 2)
+
+
 def sequence_bound(A, Bd, tau_bar, max_len=SearchSettings.sequence_length,
                    n_grid=SearchSettings.sequence_grid, refine=True, fine=400,
                    h_min=0.0, start=None) -> SequenceBound:
@@ -239,14 +253,13 @@ def sequence_bound(A, Bd, tau_bar, max_len=SearchSettings.sequence_length,
         return best
     h = _interval_grid(tau_bar, h_min, n_grid)
     Phi = linspace_maps(A, Bd, h)
-    m = Phi.shape[-1]
     prods, lengths = Phi, h
     if refine:
         hf = _interval_grid(tau_bar, h_min, fine)
         maps = linspace_maps(A, Bd, hf)
     for p in range(2, max_len + 1):
         # products Φ(h_p)…Φ(h_1) over the whole grid, one more factor per round
-        prods = np.einsum("jab,ibc->ijac", Phi, prods).reshape(-1, m, m)
+        prods = _grid_products(Phi, prods)
         lengths = (lengths[:, None] + h[None, :]).reshape(-1)
         with np.errstate(divide="ignore"):
             r = -np.log(spectral_radius(prods)) / lengths
