@@ -353,3 +353,23 @@ def test_grid_products_are_the_general_contraction(m):
     assert out.shape == (35, m, m)
     assert np.array_equal(out, np.einsum("jab,ibc->ijac", Phi, P).reshape(-1, m, m))
     np.testing.assert_allclose(out[2 * 5 + 3], Phi[3] @ P[2], rtol=1e-14)
+
+
+@pytest.mark.parametrize("h_min, n_grid", [(0.0, 400), (0.1, 400), (0.0, 97)])
+def test_mode_bound_is_the_best_of_its_searches_run_alone(h_min, n_grid):
+    """mode_upper_bound computes constant sampling once and hands it to both searches;
+    the result is the best of the three searches each run on its own, recomputed from
+    its stored text."""
+    A, B = system_matrices(1.0, 2.0, "full")
+    Bd = -0.2225 * B
+    s = SearchSettings(h_min=h_min, n_grid=n_grid)
+    got = bounds.mode_upper_bound(A, Bd, 1.0, s)
+    const = constant_sampling_bound(A, Bd, 1.0, n_grid=n_grid, h_min=h_min)
+    seq = bounds.sequence_bound(A, Bd, 1.0, max_len=s.sequence_length,
+                                n_grid=s.sequence_grid, h_min=h_min)
+    burst = bounds.burst_bound(A, Bd, 1.0, h_min=h_min, max_len=s.search_length,
+                               starts=s.search_starts, seed=s.seed)
+    rates = [bounds.sequence_rate(A, Bd, bounds.parse_runs(bounds.format_sequence(r)))
+             for r in (((const.h, 1),), seq.runs, burst.runs)]
+    assert got["upper_bound"] == min(rates)
+    assert got["constant_bound"] == const.upper_bound and got["h"] == const.h
