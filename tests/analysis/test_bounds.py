@@ -373,3 +373,18 @@ def test_mode_bound_is_the_best_of_its_searches_run_alone(h_min, n_grid):
              for r in (((const.h, 1),), seq.runs, burst.runs)]
     assert got["upper_bound"] == min(rates)
     assert got["constant_bound"] == const.upper_bound and got["h"] == const.h
+
+
+@pytest.mark.parametrize("m", [2, 3])
+def test_burst_powers_are_numpys_matrix_powers(m):
+    """The bursts' powers share their repeated squares and equal numpy's matrix_power bit
+    for bit (its order of products: n = 2, 3 directly, larger n by its bits)."""
+    rng = np.random.default_rng(8)
+    M = rng.normal(size=(m, m)) * 0.3 + 0.9 * np.eye(m)
+    M *= 0.999 / np.abs(np.linalg.eigvals(M)).max()  # its powers neither overflow nor vanish
+    counts = np.unique(np.geomspace(2, 10000, 40).astype(int))
+    want = np.stack([np.linalg.matrix_power(M, int(n)) for n in counts])
+    assert np.array_equal(bounds._matrix_powers(M, counts), want)
+    assert np.array_equal(bounds._matrix_powers(M, [2, 3, 4, 7]),
+                          np.stack([M @ M, M @ M @ M, (M @ M) @ (M @ M),
+                                    np.linalg.matrix_power(M, 7)]))

@@ -299,7 +299,7 @@ def burst_bound(A, Bd, tau_bar, h_min=0.0, max_len=SearchSettings.search_length,
     counts = np.unique(np.geomspace(2, max(horizon / delta, 3), 40).astype(int))
     single = linspace_maps(A, Bd, h)
     step = interval_map(A, Bd, np.array([delta]))[0]
-    bursts = np.stack([np.linalg.matrix_power(step, int(n)) for n in counts])
+    bursts = _matrix_powers(step, counts)
     maps = np.concatenate([single, bursts])
     lengths = np.concatenate([h, delta * counts])
     letters = [(float(x), 1) for x in h] + [(float(delta), int(n)) for n in counts]
@@ -323,6 +323,31 @@ def burst_bound(A, Bd, tau_bar, h_min=0.0, max_len=SearchSettings.search_length,
                 best = SequenceBound(float(val),
                                      _merge_runs([letters[i] for i in cur[:size]]))
     return best
+
+
+def _matrix_powers(M, counts):
+    """``M**n`` for every ``n ≥ 2`` of ``counts`` (shape (len(counts), m, m)): the products of
+    :func:`numpy.linalg.matrix_power`, in its order (``n = 2, 3`` directly, larger ``n`` by
+    its bits from the lowest), with the repeated squares shared by all ``n``."""
+    counts = [int(n) for n in counts]
+    squares = [M]
+    while (1 << len(squares)) <= max(counts, default=0):
+        squares.append(squares[-1] @ squares[-1])
+    out = np.empty((len(counts),) + M.shape)
+    for i, n in enumerate(counts):
+        if n == 2:
+            out[i] = M @ M
+        elif n == 3:
+            out[i] = (M @ M) @ M
+        else:
+            result, k = None, 0
+            while n:
+                n, bit = divmod(n, 2)
+                if bit:
+                    result = squares[k] if result is None else result @ squares[k]
+                k += 1
+            out[i] = result
+    return out
 
 
 def _merge_runs(runs):
