@@ -196,12 +196,6 @@ def _descend_many(maps, lengths, starts, sweeps=8, sizes=None):
     return best, cur
 
 
-def _descend(maps, lengths, start, sweeps=8):
-    """Coordinate descent over alphabet indices: each position in turn takes its best."""
-    val, cur = _descend_many(maps, lengths, np.asarray(start)[None], sweeps)
-    return float(val[0]), cur[0]
-
-
 def _constant_start(A, Bd, tau_bar, h_min, base=None):
     """Constant sampling at the best interval, as a sequence (the continuous-time limit,
     which is no sequence, becomes sampling at ``max(h_min, τ̄/1000)``); ``base`` is
@@ -257,6 +251,7 @@ def sequence_bound(A, Bd, tau_bar, max_len=SearchSettings.sequence_length,
     if refine:
         hf = _interval_grid(tau_bar, h_min, fine)
         maps = linspace_maps(A, Bd, hf)
+    cands, rows = [], []
     for p in range(2, max_len + 1):
         # products Φ(h_p)…Φ(h_1) over the whole grid, one more factor per round
         prods = _grid_products(Phi, prods)
@@ -265,12 +260,16 @@ def sequence_bound(A, Bd, tau_bar, max_len=SearchSettings.sequence_length,
             r = -np.log(spectral_radius(prods)) / lengths
         k = int(np.argmin(r))
         idx = np.unravel_index(k, (n_grid,) * p)[::-1]
-        cand = SequenceBound(float(r[k]), _runs(h[i] for i in idx))
-        if refine:
-            start = [int(np.argmin(np.abs(hf - h[i]))) for i in idx]
-            val, cur = _descend(maps, hf, start)
-            if val < cand.upper_bound:
-                cand = SequenceBound(val, _runs(hf[i] for i in cur))
+        cands.append(SequenceBound(float(r[k]), _runs(h[i] for i in idx)))
+        rows.append([int(np.argmin(np.abs(hf - h[i]))) for i in idx] if refine else None)
+    if refine:
+        # every length's best grid sequence descends on the fine grid, all at once
+        sizes = [len(r) for r in rows]
+        starts = np.array([r + [0] * (max_len - len(r)) for r in rows])
+        vals, curs = _descend_many(maps, hf, starts, sizes=sizes)
+    for i, cand in enumerate(cands):
+        if refine and vals[i] < cand.upper_bound:
+            cand = SequenceBound(float(vals[i]), _runs(hf[j] for j in curs[i, :sizes[i]]))
         if cand.upper_bound < best.upper_bound - 1e-12:
             best = cand
     return best
