@@ -205,6 +205,22 @@ def test_small_network_dense_maps_agree_with_the_per_agent_path(monkeypatch, rng
     assert np.array_equal(dense.t_samples, agents.t_samples)
 
 
+
+def test_large_maps_take_the_per_agent_path(monkeypatch, rng):
+    """32 agents recorded at 20 points an interval would need maps of 21 × 64 × 64 entries
+    per interval: above DENSE_MAP_ENTRIES, so the per-agent path runs."""
+    import sdconsensus.simulate as sim
+
+    built = spy(monkeypatch, sim, "_network_maps")
+    adj = graphs.from_spec("ring:32").adjacency
+    x0, v0 = initial_conditions(rng, 32)
+    h = sampling_intervals(rng, 1.0, 5.0)
+    sim.simulate(adj, KP, KD, "full", x0, v0, h, dense=20)
+    assert built == []
+    sim.simulate(adj, KP, KD, "full", x0, v0, h, dense=1)
+    assert len(built) == np.unique(h).size
+
+
 def test_dense_network_maps_kept_within_their_byte_budget(monkeypatch, rng):
     """The dense maps are kept up to NETWORK_MAPS_BYTES: with room for one interval's
     maps only, a sequence of two distinct intervals recomputes the second one each time

@@ -9,8 +9,8 @@ modes' factors (:func:`modes.mode_parameter`): ``M = W`` in the paper's protocol
 in closed form: ``y_i(t_k + s) = e^{As} y_i(t_k) + g(s) u_i`` with
 ``g(s) = ∫_0^s e^{Ar} dr [0, 1]ᵀ``, both read off one 3×3 matrix exponential, so
 ``W`` enters only through one sparse matrix–vector product per interval.  A small network
-(:data:`DENSE_NETWORK_MAX` agents) instead steps by the dense map of its whole state,
-built from the same exponentials.
+(:data:`DENSE_NETWORK_MAX` agents, maps of at most :data:`DENSE_MAP_ENTRIES` entries)
+instead steps by the dense map of its whole state, built from the same exponentials.
 """
 
 from __future__ import annotations
@@ -32,6 +32,9 @@ MAPS_CACHE = 4096
 #: ``(x, v)`` per interval (one matrix product a step instead of a sparse product and a
 #: dozen small array operations; about ten times faster on a replayed burst sequence)
 DENSE_NETWORK_MAX = 32
+#: as long as one interval's maps, (dense + 1) × (2n)² entries, stay this small (larger
+#: ones cost more to build and apply than the per-agent step, e.g. 32 agents at dense = 20)
+DENSE_MAP_ENTRIES = 16384
 #: and keep those maps up to this many bytes in all
 NETWORK_MAPS_BYTES = 64 * 2**20
 
@@ -194,7 +197,7 @@ def simulate(adj, kp: float, kd: float, variant: str, x0, v0, intervals,
     frac = np.arange(dense) / dense if store == "dense" else np.zeros(0)
     n = np.shape(x0)[0]
     cache = {}
-    if n <= DENSE_NETWORK_MAX:
+    if n <= DENSE_NETWORK_MAX and (frac.size + 1) * 4 * n * n <= DENSE_MAP_ENTRIES:
         # u = Q z for the stacked state z = (x, v): Q = M [k_p I, k_d I]
         Mq = slope * W.toarray() + shift * np.eye(n)
         Q = np.hstack([kp_send * Mq, kd_send * Mq])

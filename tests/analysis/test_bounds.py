@@ -3,7 +3,7 @@ sampling sequences against iterated maps, the sequences' text form, the minimum 
 tiny intervals, and the constant-sampling limit of a benchmark from the literature."""
 import numpy as np
 import pytest
-from helpers import BENCH_A, BENCH_BD, PUBLISHED
+from helpers import BENCH_A, BENCH_BD, PUBLISHED, spy
 
 from sdconsensus.analysis import bounds
 from sdconsensus.analysis.bounds import constant_sampling_bound, continuous_rate, periodic_rate
@@ -356,14 +356,18 @@ def test_grid_products_are_the_general_contraction(m):
 
 
 @pytest.mark.parametrize("h_min, n_grid", [(0.0, 400), (0.1, 400), (0.0, 97)])
-def test_mode_bound_is_the_best_of_its_searches_run_alone(h_min, n_grid):
-    """mode_upper_bound computes constant sampling once and hands it to both searches;
-    the result is the best of the three searches each run on its own, recomputed from
-    its stored text."""
+def test_mode_bound_is_the_best_of_its_searches_run_alone(monkeypatch, h_min, n_grid):
+    """mode_upper_bound computes constant sampling on its grid, and on the searches'
+    default grid only when that is another one (once, for both searches); the result is
+    the best of the three searches each run on its own, recomputed from its stored text."""
     A, B = system_matrices(1.0, 2.0, "full")
-    Bd = -0.2225 * B
+    Bd = LAM2 * B  # the binding mode: a burst sequence beats constant sampling
     s = SearchSettings(h_min=h_min, n_grid=n_grid)
+    grids = spy(monkeypatch, bounds, "constant_sampling_bound",
+                lambda *a, **kw: kw.get("n_grid", bounds.DEFAULT_GRID))
     got = bounds.mode_upper_bound(A, Bd, 1.0, s)
+    assert grids == ([n_grid] if n_grid == bounds.DEFAULT_GRID else [n_grid, bounds.DEFAULT_GRID])
+    monkeypatch.undo()
     const = constant_sampling_bound(A, Bd, 1.0, n_grid=n_grid, h_min=h_min)
     seq = bounds.sequence_bound(A, Bd, 1.0, max_len=s.sequence_length,
                                 n_grid=s.sequence_grid, h_min=h_min)
@@ -373,6 +377,7 @@ def test_mode_bound_is_the_best_of_its_searches_run_alone(h_min, n_grid):
              for r in (((const.h, 1),), seq.runs, burst.runs)]
     assert got["upper_bound"] == min(rates)
     assert got["constant_bound"] == const.upper_bound and got["h"] == const.h
+    assert got["upper_bound"] < const.upper_bound - 1e-4  # the searches, not the start, won
 
 
 @pytest.mark.parametrize("m", [2, 3])

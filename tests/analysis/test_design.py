@@ -278,6 +278,7 @@ def test_the_polish_runs_only_where_the_cheap_certificate_may_mislead():
     assert design._needs_polish(dict(tight, refined="budget"), dict(lower=0.1))
     assert design._needs_polish(tight, dict(lower=0.31, refined="met"))
     assert design._needs_polish(dict(lower=None, refined="no"), dict(lower=0.01))
+    assert not design._needs_polish(dict(lower=0.01, refined="floor"), dict(lower=0.005))
 
 
 def test_an_optimum_on_the_box_edge_widens_the_box():
@@ -286,7 +287,8 @@ def test_an_optimum_on_the_box_edge_widens_the_box():
     lines = []
     res = design.design_gains("paper", "position",
                               DesignSettings(tau_bar=TAU, methods="derived", grid=3,
-                                             max_evaluations=30, compare=None, widen=1),
+                                             max_evaluations=30, compare=None, widen=1,
+                                             polish=0),
                               CertificationSettings(tol=1e-2), SearchSettings(n_grid=50),
                               progress=lines.append,
                               bracket=BracketSettings(target=0.9))
@@ -299,7 +301,8 @@ def test_an_optimum_on_the_box_edge_widens_the_box():
     # without widening the optimum stays on the edge, and the row says so
     edge = design.design_gains("paper", "position",
                                DesignSettings(tau_bar=TAU, methods="derived", grid=3,
-                                              max_evaluations=30, compare=None, widen=0),
+                                              max_evaluations=30, compare=None, widen=0,
+                                              polish=0),
                                CertificationSettings(tol=1e-2), SearchSettings(n_grid=50),
                                bracket=BracketSettings(target=0.9))
     assert edge.widened == 0 and edge.kp == pytest.approx(10.0)
@@ -320,7 +323,7 @@ def test_a_start_in_the_basin_of_a_found_optimum_is_not_refined_again(monkeypatc
     """A grid start within half a grid cell of where an earlier start's refinement ended
     would only find that optimum again: it is skipped, and says so; a start elsewhere is
     refined."""
-    kw = dict(tau_bar=TAU, methods="derived", grid=9, compare=None, widen=0)
+    kw = dict(tau_bar=TAU, methods="derived", grid=9, compare=None, widen=0, polish=0)
     args = (CertificationSettings(tol=1e-2), SearchSettings(n_grid=50))
 
     def run(starts):

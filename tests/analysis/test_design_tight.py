@@ -53,3 +53,6 @@ def test_the_evaluator_memoises_and_counts_new_points_only(ev):
     assert p.alpha is not None and p.alpha >= p.rate.alpha - 1e-12
     known = tev.add(ev(1.0, 2.0), p.bound, dict(p.bracket, lower=0.25))
     assert tev(1.0, 2.0) is known and known.alpha == 0.25 and tev.n_evaluations == 1
+    # a bracket whose lower side exceeds its bound gives the point no tight rate
+    bad = tev.add(ev(1.1, 2.0), p.bound, dict(p.bracket, lower=9.0, refined="inconsistent"))
+    assert bad.alpha is None and bad.bracket["lower"] == 9.0

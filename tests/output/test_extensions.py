@@ -43,6 +43,25 @@ def test_design_text_states_the_certified_speedup_and_the_box_edge():
     assert "provably" not in text
 
 
+def test_design_text_judges_a_polished_design_on_the_tight_footing():
+    """A design row with tight rates (each point's bracket refined) is stated on that
+    footing, with the method that proves it; a polish's proposal says so, with its cheap
+    certificate beside."""
+    row = _design_row(kp=1.256, kd=1.958, alpha=0.2664, speedup=1.0047, upper_bound=0.3021,
+                      tight_alpha=0.3001, tight_method="polar:8", compare_tight_alpha=0.2932,
+                      compare_tight_method="polar:8", tight_speedup=1.0235,
+                      proposed_by="tight polish", polish_points=23)
+    text = extensions.extensions_text({"design": pd.DataFrame([row])})
+    assert "are certified at 0.3001 (polar:8; bound 0.3021), 1.02 times the 0.2932" in text
+    assert "The polish found these gains; the cheap certificates alone give them 0.2664." \
+        in text
+    assert "time constant 3.33\\,s instead of 3.41\\,s" in text
+    assert "1.00 times" not in text  # the cheap ratio is not the design's claim
+    cheap = extensions.extensions_text({"design": pd.DataFrame([
+        dict(row, proposed_by="certificate search")])})
+    assert "The polish found" not in cheap and "1.02 times the 0.2932" in cheap
+
+
 def test_design_text_refuses_an_inconsistent_optimum():
     text = extensions.extensions_text({"design": pd.DataFrame([_design_row(consistent=False)])})
     assert "not sound" in text and "times the" not in text

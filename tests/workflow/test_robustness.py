@@ -39,7 +39,7 @@ def _small_config(root, seed=None):
                                bracket_graphs=["paper"], bracket_tau_bars=[1.0],
                                bracket_h_min=[0.0, 0.5], search_budget=10)
     cfg["design"].update(grid=[2, 2], methods=["derived"], variants=["full"], tol=1e-2,
-                         widen=0)
+                         widen=0, polish=2)
     # the refinement's smallest budget: quadratic polar certificates, no longer search
     cfg["bracket"] = {"max_order": 1, "paper_order": 1, "search_length": 0, "search_starts": 1}
     # constant and short periodic sequences only, a coarse bisection, small images

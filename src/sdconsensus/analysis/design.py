@@ -22,7 +22,8 @@ lifted family it stopped 0.01/s below what Nelder-Mead finds); the restarts undo
 simplex that collapsed early.  The result is the best point *certified* anywhere in the
 design, never a point the optimiser merely reports or interpolates.  A point where some
 mode is not certified has no rate, enters the optimiser as a penalty, and is never an
-optimum.
+optimum of the certificate search (the polish, below, judges points by their tight rate,
+which may certify a point that the cheap certificates do not).
 
 At the optimum and at the comparison gains (default the paper's ``(1, 2)``) the exact
 network upper bound (:func:`network_rate.network_bound`, the minimum over modes of
@@ -117,7 +118,7 @@ class GainDesign:
     refine_runs : int
         Nelder-Mead runs of the refinement (each a line of ``progress``).
     n_evaluations : int
-        Gain points certified (grid + refinement + comparison).
+        Gain points certified (grid + refinement + comparison + polish).
     n_solves, solver_failures : int
         Conic solves and solver failures in all of them.
     wall_time : float
@@ -290,9 +291,12 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
         The sequences of the exact bounds at the optimum and the comparison gains
         (default ``SearchSettings()``); its ``h_min`` must be the certification's.
     progress : callable, optional
-        Called with one line (str) per grid row and per refinement poll.
+        Called with one line (str) per grid row, per refinement poll and per point of
+        the polish.
     bracket : BracketSettings, optional
-        The target and budget of the tight comparison (default ``BracketSettings()``).
+        The target and budget of the tight comparison and of the polish's brackets
+        (default ``BracketSettings()``).  The polish runs with ``design.refine`` off too;
+        ``design.polish = 0`` turns it off.
 
     Returns
     -------
@@ -482,7 +486,12 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
         top = state["best"]
         if _better(top.alpha, designed.alpha):
             best, bound, tight, proposed_by = top.rate, top.bound, top.bracket, "tight polish"
-            consistent = mode_tables.is_consistent(top.alpha, bound.upper_bound)
+            # the cheap certificate there, if any, is judged as at the search's optimum
+            consistent = mode_tables.is_consistent(
+                best.alpha if best.alpha is not None else top.alpha, bound.upper_bound)
+            if not consistent:
+                log.warning("design: certified %.6g at kp=%g kd=%g exceeds the exact bound "
+                            "%.6g", best.alpha, best.kp, best.kd, bound.upper_bound)
             speedup = (best.alpha / cmp_rate.alpha if best.alpha is not None and cmp_rate
                        is not None and cmp_rate.alpha and cmp_rate.alpha > 0 else None)
             same = cmp_gains is not None and (top.kp, top.kd) == (cmp_rate.kp, cmp_rate.kd)
@@ -518,7 +527,7 @@ def _needs_polish(tight, cmp_tight):
     """Whether the designed gains' cheap certificate may have misled the search: their
     bracket needed refining (the cheap certificate was loose there), or the compared
     gains are faster on the tight footing."""
-    if tight["refined"] != "no":
+    if tight["refined"] not in ("no", "floor"):  # "floor": too slow to be refined
         return True
     return bool(cmp_tight) and _better(cmp_tight["lower"], tight["lower"])
 

@@ -35,7 +35,7 @@ class TightPoint:
         The gains.
     alpha : float or None
         The tight rate (1/s): the refined bracket's lower side, the best valid
-        certificate found there (``None``: none).
+        certificate found there (``None``: none, or a bracket that is inconsistent).
     rate : NetworkRate
         The cheap certificate at the point.
     bound : NetworkBound
@@ -100,8 +100,13 @@ class TightEvaluator:
         return round(math.log(kp), 12), round(math.log(kd), 12)
 
     def add(self, rate: NetworkRate, bound: NetworkBound, bracket: dict) -> TightPoint:
-        """Record a point already evaluated (the design's optimum, the compared gains)."""
-        point = TightPoint(rate.kp, rate.kd, bracket["lower"], rate, bound, bracket)
+        """Record a point already evaluated (the design's optimum, the compared gains).
+
+        A bracket whose lower side exceeds its bound (``refined == "inconsistent"``) is no
+        result: the point's tight rate is ``None`` (a maximiser would seek such points out).
+        """
+        lower = None if bracket["refined"] == "inconsistent" else bracket["lower"]
+        point = TightPoint(rate.kp, rate.kd, lower, rate, bound, bracket)
         self.memo[self._key(rate.kp, rate.kd)] = point
         return point
 

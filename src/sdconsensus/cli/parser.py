@@ -308,7 +308,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"the graph: {graphs.SPEC_HELP}")
     g.add_argument("--json", action="store_true", help="print a JSON record")
     d = add("design", "the gains (k_p, k_d) that maximise the best valid certified network "
-                      "rate: a coarse grid and a local refinement")
+                      "rate: a coarse grid, a local refinement and, where the cheap "
+                      "certificates may mislead, a polish on the tight rate")
     d.add_argument("--graph", required=True, metavar="SPEC",
                    help=f"the communication graph: {graphs.SPEC_HELP}")
     d.add_argument("--tau-bar", type=_number("tau_bar", "--tau-bar"), default=DESIGN.tau_bar,

@@ -11,6 +11,7 @@ chooses the sentences the data call for and fills in their numbers.
 from __future__ import annotations
 
 import functools
+import math
 import re
 import string
 from importlib import resources
@@ -269,39 +270,59 @@ def _async_text(asy, figures, d, brackets=None):
     return out
 
 
+def _present(x):
+    return x is not None and not (isinstance(x, float) and math.isnan(x))
+
+
+def _design_footing(r):
+    """A design row's rates on the footing it is judged on: the tight one (each point's
+    bracket refined, polar included) where the row has it, else the cheap certificates'.
+
+    Returns ``(alpha, method, compare_alpha, ratio)``.
+    """
+    if _present(r.get("tight_alpha")) and _present(r.get("compare_tight_alpha")):
+        return (r["tight_alpha"], r.get("tight_method"), r["compare_tight_alpha"],
+                r.get("tight_speedup"))
+    return r["alpha"], r.get("method"), r["compare_alpha"], r["speedup"]
+
+
 def _design_text(des, figures, d):
     rows = []
     for r in des.to_dict("records"):
+        alpha, method, cmp, ratio = _design_footing(r)
         rows.append(dict(graph=tex_escape(r["graph"]), protocol=variant_name(r["variant"]),
                          gains=f"$({r['kp']:.3g},\\,{r['kd']:.3g})$" if r["kp"] == r["kp"]
-                         else "--", alpha=tex_rate(r["alpha"], d),
-                         bound=tex_fixed(r["upper_bound"], d),
-                         cmp=tex_rate(r["compare_alpha"], d),
-                         speed="--" if r["speedup"] != r["speedup"] or r["speedup"] is None
-                         else f"{r['speedup']:.2f}"))
-    cols = ["graph", "protocol", "gains", "alpha", "bound", "cmp", "speed"]
+                         else "--", alpha=tex_rate(alpha, d),
+                         method=tex_escape(str(method)) if _present(method) else "--",
+                         bound=tex_fixed(r["upper_bound"], d), cmp=tex_rate(cmp, d),
+                         speed=f"{ratio:.2f}" if _present(ratio) else "--"))
+    cols = ["graph", "protocol", "gains", "alpha", "method", "bound", "cmp", "speed"]
     tab = tex_table(pd.DataFrame(rows), cols,
-                    ["graph", "protocol", r"designed $(k_p,k_d)$", r"$\alpha$", "bound",
+                    ["graph", "protocol", r"designed $(k_p,k_d)$", r"$\alpha$", "by", "bound",
                      "at compared gains", "ratio"],
                     fmt={k: str for k in cols},
-                    spec=r"l>{\raggedright\arraybackslash}Xrrrrr", width=r"\linewidth")
+                    spec=r"l>{\raggedright\arraybackslash}Xrrlrrr", width=r"\linewidth")
     first = des.iloc[0]
     text = [fragment("design", "heading"),
             fragment("design", "method", methods=tex_escape(first["methods"]))]
     for r in des.to_dict("records"):
+        alpha, method, cmp, ratio = _design_footing(r)
         row = dict(protocol=variant_name(r["variant"]), graph=tex_escape(r["graph"]),
                    bound=tex_fixed(r["upper_bound"], d))
         if r["kp"] == r["kp"] and r.get("consistent") is not True \
                 and str(r.get("consistent")) != "True":
-            text.append(fragment("design", "not_sound", **row, alpha=tex_rate(r["alpha"], d)))
-        elif r["kp"] == r["kp"] and r["speedup"] == r["speedup"] and r["speedup"] is not None:
+            text.append(fragment("design", "not_sound", **row, alpha=tex_rate(alpha, d)))
+        elif r["kp"] == r["kp"] and _present(ratio) and _present(alpha) and _present(cmp):
+            polished = r.get("proposed_by") == "tight polish"
             sentence = fragment(
                 "design", "designed", **row, kp=f"{r['kp']:.3g}", kd=f"{r['kd']:.3g}",
-                alpha=tex_fixed(r["alpha"], d), speedup=f"{r['speedup']:.2f}",
-                compare_alpha=tex_rate(r["compare_alpha"], d),
+                alpha=tex_fixed(alpha, d), method=tex_escape(str(method)),
+                speedup=f"{ratio:.2f}", compare_alpha=tex_rate(cmp, d),
                 compare_kp=f"{r['compare_kp']:g}", compare_kd=f"{r['compare_kd']:g}",
-                time_constant=f"{1 / r['alpha']:.2f}",
-                compare_time_constant=f"{1 / r['compare_alpha']:.2f}")
+                time_constant=f"{1 / alpha:.2f}", compare_time_constant=f"{1 / cmp:.2f}")
+            if polished:
+                sentence += " " + fragment("design", "polished",
+                                           cheap=tex_rate(r["alpha"], d))
             if r.get("at_box_edge") is True:
                 sentence += " " + fragment("design", "at_box_edge")
             text.append(sentence)
