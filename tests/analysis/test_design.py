@@ -346,3 +346,30 @@ def test_a_start_in_the_basin_of_a_found_optimum_is_not_refined_again(monkeypatc
     far_start = tuple(0 if k > 4 else 8 for k in nearest)  # the opposite corner
     far, lines = run([(5, 5), far_start])
     assert far.refine_runs > one.refine_runs and not any("not refined" in x for x in lines)
+
+
+def test_a_polish_that_finds_nothing_better_keeps_the_better_of_its_starts(monkeypatch):
+    """With the polish's search stubbed to return its start: where the compared gains are
+    faster on the tight footing they become the proposal (tight ratio 1, the compared
+    gains named in the log); where the designed gains are, nothing changes."""
+    monkeypatch.setattr(design, "_nelder_mead", lambda ev, x0, *a, **kw: x0)
+    args = (CertificationSettings(tol=1e-2), SearchSettings(n_grid=50))
+    lines = []
+    full = design.design_gains("paper", "full",
+                               DesignSettings(tau_bar=TAU, methods="derived", grid=3,
+                                              refine=False, polish=5), *args,
+                               progress=lines.append)
+    assert full.proposed_by == "tight polish" and (full.kp, full.kd) == (1.0, 2.0)
+    assert full.tight == full.compare_tight and full.tight_speedup == 1.0
+    assert full.polish == ((1.0, 2.0, full.compare_tight["lower"]),)
+    assert full.polish_evaluations == 0
+    assert any("(the compared gains themselves)" in line for line in lines)
+    monkeypatch.setattr(design, "_needs_polish", lambda tight, cmp: True)
+    lines.clear()
+    pos = design.design_gains("paper", "position",
+                              DesignSettings(tau_bar=TAU, methods="derived", grid=3,
+                                             refine=False, polish=5), *args,
+                              progress=lines.append)
+    assert pos.proposed_by == "certificate search" and pos.tight_speedup > 1.0
+    assert pos.polish[0][:2] == (pos.kp, pos.kd)
+    assert any("found no better tight rate" in line for line in lines)
