@@ -11,7 +11,6 @@ chooses the sentences the data call for and fills in their numbers.
 from __future__ import annotations
 
 import functools
-import math
 import re
 import string
 from importlib import resources
@@ -270,17 +269,13 @@ def _async_text(asy, figures, d, brackets=None):
     return out
 
 
-def _present(x):
-    return x is not None and not (isinstance(x, float) and math.isnan(x))
-
-
 def _design_footing(r):
     """A design row's rates on the footing it is judged on: the tight one (each point's
     bracket refined, polar included) where the row has it, else the cheap certificates'.
 
     Returns ``(alpha, method, compare_alpha, ratio)``.
     """
-    if _present(r.get("tight_alpha")) and _present(r.get("compare_tight_alpha")):
+    if not is_missing(r.get("tight_alpha")) and not is_missing(r.get("compare_tight_alpha")):
         return (r["tight_alpha"], r.get("tight_method"), r["compare_tight_alpha"],
                 r.get("tight_speedup"))
     return r["alpha"], r.get("method"), r["compare_alpha"], r["speedup"]
@@ -293,9 +288,9 @@ def _design_text(des, figures, d):
         rows.append(dict(graph=tex_escape(r["graph"]), protocol=variant_name(r["variant"]),
                          gains=f"$({r['kp']:.3g},\\,{r['kd']:.3g})$" if r["kp"] == r["kp"]
                          else "--", alpha=tex_rate(alpha, d),
-                         method=tex_escape(str(method)) if _present(method) else "--",
+                         method=tex_escape(str(method)) if not is_missing(method) else "--",
                          bound=tex_fixed(r["upper_bound"], d), cmp=tex_rate(cmp, d),
-                         speed=f"{ratio:.2f}" if _present(ratio) else "--"))
+                         speed=f"{ratio:.2f}" if not is_missing(ratio) else "--"))
     cols = ["graph", "protocol", "gains", "alpha", "method", "bound", "cmp", "speed"]
     tab = tex_table(pd.DataFrame(rows), cols,
                     ["graph", "protocol", r"designed $(k_p,k_d)$", r"$\alpha$", "by", "bound",
@@ -312,7 +307,7 @@ def _design_text(des, figures, d):
         if r["kp"] == r["kp"] and r.get("consistent") is not True \
                 and str(r.get("consistent")) != "True":
             text.append(fragment("design", "not_sound", **row, alpha=tex_rate(alpha, d)))
-        elif r["kp"] == r["kp"] and _present(ratio) and _present(alpha) and _present(cmp):
+        elif r["kp"] == r["kp"] and not any(is_missing(x) for x in (ratio, alpha, cmp)):
             polished = r.get("proposed_by") == "tight polish"
             sentence = fragment(
                 "design", "designed", **row, kp=f"{r['kp']:.3g}", kd=f"{r['kd']:.3g}",
