@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from sdconsensus import families, graphs, modes
-from sdconsensus.analysis import bounds, design
+from sdconsensus.analysis import bounds, design, design_tight
 from sdconsensus.analysis import mode_tables as certify
 from sdconsensus.analysis.network_rate import network_rate
 from sdconsensus.output import tables
@@ -272,13 +272,13 @@ def test_the_polish_proposes_the_best_tight_rate(polished, polish_lines):
 
 def test_the_polish_runs_only_where_the_cheap_certificate_may_mislead():
     tight = dict(lower=0.3, refined="no")
-    assert not design._needs_polish(tight, dict(lower=0.2, refined="met"))
-    assert not design._needs_polish(tight, None)
-    assert design._needs_polish(dict(tight, refined="met"), None)
-    assert design._needs_polish(dict(tight, refined="budget"), dict(lower=0.1))
-    assert design._needs_polish(tight, dict(lower=0.31, refined="met"))
-    assert design._needs_polish(dict(lower=None, refined="no"), dict(lower=0.01))
-    assert not design._needs_polish(dict(lower=0.01, refined="floor"), dict(lower=0.005))
+    assert not design.needs_polish(tight, dict(lower=0.2, refined="met"))
+    assert not design.needs_polish(tight, None)
+    assert design.needs_polish(dict(tight, refined="met"), None)
+    assert design.needs_polish(dict(tight, refined="budget"), dict(lower=0.1))
+    assert design.needs_polish(tight, dict(lower=0.31, refined="met"))
+    assert design.needs_polish(dict(lower=None, refined="no"), dict(lower=0.01))
+    assert not design.needs_polish(dict(lower=0.01, refined="floor"), dict(lower=0.005))
 
 
 def test_an_optimum_on_the_box_edge_widens_the_box():
@@ -327,7 +327,7 @@ def test_a_start_in_the_basin_of_a_found_optimum_is_not_refined_again(monkeypatc
     args = (CertificationSettings(tol=1e-2), SearchSettings(n_grid=50))
 
     def run(starts):
-        monkeypatch.setattr(design, "_grid_starts", lambda land, count: starts)
+        monkeypatch.setattr(design, "grid_starts", lambda land, count: starts)
         lines = []
         res = design.design_gains("paper", "position", DesignSettings(**kw), *args,
                                   progress=lines.append, bracket=BracketSettings(target=0.9))
@@ -352,7 +352,7 @@ def test_a_polish_that_finds_nothing_better_keeps_the_better_of_its_starts(monke
     """With the polish's search stubbed to return its start: where the compared gains are
     faster on the tight footing they become the proposal (tight ratio 1, the compared
     gains named in the log); where the designed gains are, nothing changes."""
-    monkeypatch.setattr(design, "_nelder_mead", lambda ev, x0, *a, **kw: x0)
+    monkeypatch.setattr(design_tight, "nelder_mead", lambda ev, x0, *a, **kw: x0)
     args = (CertificationSettings(tol=1e-2), SearchSettings(n_grid=50))
     lines = []
     full = design.design_gains("paper", "full",
@@ -364,7 +364,7 @@ def test_a_polish_that_finds_nothing_better_keeps_the_better_of_its_starts(monke
     assert full.polish == ((1.0, 2.0, full.compare_tight["lower"]),)
     assert full.polish_evaluations == 0
     assert any("(the compared gains themselves)" in line for line in lines)
-    monkeypatch.setattr(design, "_needs_polish", lambda tight, cmp: True)
+    monkeypatch.setattr(design, "needs_polish", lambda tight, cmp: True)
     lines.clear()
     pos = design.design_gains("paper", "position",
                               DesignSettings(tau_bar=TAU, methods="derived", grid=3,

@@ -53,7 +53,19 @@ import numpy as np
 
 from sdconsensus import domains
 from sdconsensus.analysis import mode_tables
-from sdconsensus.analysis.design_tight import TightEvaluator, tight_bracket
+from sdconsensus.analysis.design_search import (
+    better,
+    fmt_rate,
+    grid_starts,
+    keep_best,
+    nelder_mead,
+)
+from sdconsensus.analysis.design_tight import (
+    TightEvaluator,
+    needs_polish,
+    polish_tight_rate,
+    tight_bracket,
+)
 from sdconsensus.analysis.network_rate import (
     NetworkBound,
     NetworkRate,
@@ -194,78 +206,6 @@ class GainDesign:
 
 
 # -- the design --------------------------------------------------------------------
-def _fmt(alpha):
-    return "not certified" if alpha is None else f"{alpha:.6g}"
-
-
-def _grid_starts(land, count):
-    """Up to ``count`` cells ``(i, j)`` of the landscape: local maxima, best first.
-
-    A cell qualifies if no certified 8-neighbour is larger and it is no neighbour of a
-    cell already taken (a plateau gives one start, not many).  Ties go to the first cell
-    in row-major order.
-    """
-    finite = np.argwhere(np.isfinite(land))
-    order = sorted(map(tuple, finite), key=lambda ij: (-land[ij], ij))
-    taken = []
-    for i, j in order:
-        if len(taken) >= count:
-            break
-        nb = land[max(i - 1, 0):i + 2, max(j - 1, 0):j + 2]
-        if np.nanmax(nb) > land[i, j]:
-            continue
-        if any(abs(i - a) <= 1 and abs(j - b) <= 1 for a, b in taken):
-            continue
-        taken.append((int(i), int(j)))
-    return taken
-
-
-def _nelder_mead(ev, x0, step, box, xatol, tol, budget, on_point):
-    """One bounded Nelder-Mead run on ``−α(e^u)`` from ``x0`` (ln gains); its best point.
-
-    The initial simplex is ``x0`` and ``x0 + step_k e_k`` (mirrored at the box).  An
-    uncertified point scores ``+1`` (every certified one scores ``−α ≤ 0``).
-    """
-    from scipy.optimize import minimize
-
-    lo, hi = box
-    x0 = np.clip(np.asarray(x0, float), lo, hi)
-    simplex = [x0]
-    for k in range(2):
-        e = np.zeros(2)
-        e[k] = step[k]
-        v = x0 + e if x0[k] + e[k] <= hi[k] else x0 - e
-        simplex.append(np.clip(v, lo, hi))
-    maxfev = budget - ev.n_evaluations
-    if maxfev <= 0:
-        return x0
-
-    def f(u):
-        r = ev(float(np.exp(u[0])), float(np.exp(u[1])))
-        on_point(r)
-        return 1.0 if r.alpha is None else -r.alpha
-
-    res = minimize(f, x0, method="Nelder-Mead", bounds=list(zip(lo, hi, strict=True)),
-                   options=dict(initial_simplex=np.array(simplex), xatol=xatol,
-                                fatol=0.5 * tol, maxfev=int(maxfev)))
-    return np.clip(res.x, lo, hi)
-
-
-def _better(a, b):
-    """Whether rate ``a`` is strictly better than ``b`` (``None``: not certified)."""
-    return a is not None and (b is None or a > b)
-
-
-def _keep_best(state, path):
-    """The refinement's callback: ``state["best"]`` takes every better point, which
-    ``path`` records."""
-    def on_point(r):
-        if _better(r.alpha, state["best"].alpha):
-            state["best"] = r
-            path.append((r.kp, r.kd, r.alpha))
-    return on_point
-
-
 def design_gains(graph, variant="full", design: DesignSettings | None = None,
                  certification: CertificationSettings | None = None,
                  search: SearchSettings | None = None, progress=None,
@@ -343,7 +283,7 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
             r = ev(float(kp), float(kd))
             if r.alpha is not None:
                 land[i, j] = r.alpha
-            if _better(r.alpha, None if best is None else best.alpha):
+            if better(r.alpha, None if best is None else best.alpha):
                 best = r
         row = land[i]
         top = (f"best {np.nanmax(row):.6g} at kd = {kd_grid[int(np.nanargmax(row))]:.4g}"
@@ -361,10 +301,10 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
         budget = ev.n_evaluations + d.max_evaluations
         box = (np.log([kp_lo, kd_lo]), np.log([kp_hi, kd_hi]))
         state = {"best": best}
-        on_point = _keep_best(state, path)
+        on_point = keep_best(state, path)
 
         ends = []  # where the earlier starts' refinements ended (ln gains)
-        for s, (i, j) in enumerate(_grid_starts(land, d.starts)):
+        for s, (i, j) in enumerate(grid_starts(land, d.starts)):
             x = np.log([kp_grid[i], kd_grid[j]])
             near = next((e for e in ends if np.all(np.abs(x - e) <= 0.5 * cell)), None)
             if near is not None:
@@ -380,12 +320,12 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
                 if ev.n_evaluations >= budget:
                     break
                 runs += 1
-                u = _nelder_mead(ev, x, step, box, d.min_step, tol, budget, on_point)
+                u = nelder_mead(ev, x, step, box, d.min_step, tol, budget, on_point)
                 last = u
                 r = ev(float(np.exp(u[0])), float(np.exp(u[1])))
                 say(f"refine {runs} (start {s + 1}: kp = {kp_grid[i]:.4g}, kd = {kd_grid[j]:.4g}"
                     f", alpha = {start_alpha:.6g}; round {rnd + 1}, simplex {step.max():.3g} in "
-                    f"ln k): kp = {r.kp:.5g}, kd = {r.kd:.5g}, alpha = {_fmt(r.alpha)}; best "
+                    f"ln k): kp = {r.kp:.5g}, kd = {r.kd:.5g}, alpha = {fmt_rate(r.alpha)}; best "
                     f"{state['best'].alpha:.6g} ({ev.n_evaluations} points)")
                 gained = r.alpha is not None and r.alpha > prev_end + 0.5 * tol
                 if rnd > 0 and not gained:
@@ -415,7 +355,7 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
             f"the box widens to kp in [{new[0][0]:g}, {new[0][1]:g}], kd in "
             f"[{new[1][0]:g}, {new[1][1]:g}]")
         state = {"best": best}
-        on_wide = _keep_best(state, path)
+        on_wide = keep_best(state, path)
         box = (np.log([new[0][0], new[1][0]]), np.log([new[0][1], new[1][1]]))
         x, step = np.log([best.kp, best.kd]), 0.5 * cell
         budget = ev.n_evaluations + d.max_evaluations
@@ -424,7 +364,7 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
                 break
             runs += 1
             before = state["best"].alpha
-            x = _nelder_mead(ev, x, step, box, d.min_step, tol, budget, on_wide)
+            x = nelder_mead(ev, x, step, box, d.min_step, tol, budget, on_wide)
             say(f"refine {runs} (widened box): best {state['best'].alpha:.6g} at kp = "
                 f"{state['best'].kp:.5g}, kd = {state['best'].kd:.5g} "
                 f"({ev.n_evaluations} points)")
@@ -438,16 +378,9 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
     if cmp_gains is not None:
         cmp_rate = ev(*cmp_gains)
         cmp_bound = bound_over_modes(ev.eigenvalues, *cmp_gains, tau_bar, variant, search)
-    bound = consistent = None
+    bound = None
     if best is not None:
         bound = bound_over_modes(ev.eigenvalues, best.kp, best.kd, tau_bar, variant, search)
-        consistent = mode_tables.is_consistent(best.alpha, bound.upper_bound)
-        if not consistent:
-            log.warning("design: certified %.6g at kp=%g kd=%g exceeds the exact bound %.6g",
-                        best.alpha, best.kp, best.kd, bound.upper_bound)
-    speedup = None
-    if best is not None and cmp_rate is not None and cmp_rate.alpha and cmp_rate.alpha > 0:
-        speedup = best.alpha / cmp_rate.alpha
 
     # 4. both points on the tight footing: their brackets refined
     b = BracketSettings() if bracket is None else bracket
@@ -461,46 +394,34 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
 
     # 5. the polish on the tight footing, where the cheap certificates may mislead
     proposed_by, polish, tev = "certificate search", [], TightEvaluator(ev, b, c, search)
-    if d.polish and tight is not None and _needs_polish(tight, cmp_tight):
+    if d.polish and tight is not None and needs_polish(tight, cmp_tight):
         designed = tev.add(best, bound, tight)
-        pts = [designed] + ([tev.add(cmp_rate, cmp_bound, cmp_tight)] if cmp_tight else [])
-        state = {"best": max(pts, key=lambda p: -math.inf if p.alpha is None else p.alpha)}
-        polish.append((state["best"].kp, state["best"].kd, state["best"].alpha))
-        say(f"polish on the tight footing from kp = {state['best'].kp:.5g}, kd = "
-            f"{state['best'].kd:.5g} (tight rate {_fmt(state['best'].alpha)}), at most "
-            f"{d.polish} points")
-        polish_start = time.perf_counter()
-
-        def on_tight(p):
-            if _better(p.alpha, state["best"].alpha):
-                state["best"] = p
-                polish.append((p.kp, p.kd, p.alpha))
-            say(f"polish point {tev.n_evaluations}/{d.polish}: kp = {p.kp:.5g}, kd = "
-                f"{p.kd:.5g}: [{_fmt(p.alpha)}, {p.bracket['upper']:.6g}] "
-                f"({p.bracket['lower_method']}); best {_fmt(state['best'].alpha)} "
-                f"({time.perf_counter() - polish_start:.1f} s)")
-
+        starts = [designed] + ([tev.add(cmp_rate, cmp_bound, cmp_tight)] if cmp_tight else [])
         lo, hi = np.log([r[0] for r in box_ranges]), np.log([r[1] for r in box_ranges])
-        _nelder_mead(tev, np.log([state["best"].kp, state["best"].kd]), 0.25 * cell,
-                     (lo, hi), d.min_step, tol, d.polish, on_tight)
-        top = state["best"]
-        if _better(top.alpha, designed.alpha):
+        top, polish = polish_tight_rate(tev, starts, (lo, hi), 0.25 * cell, d.min_step, tol,
+                                        d.polish, say)
+        if better(top.alpha, designed.alpha):
             best, bound, tight, proposed_by = top.rate, top.bound, top.bracket, "tight polish"
-            # the cheap certificate there, if any, is judged as at the search's optimum
-            consistent = mode_tables.is_consistent(
-                best.alpha if best.alpha is not None else top.alpha, bound.upper_bound)
-            if not consistent:
-                log.warning("design: certified %.6g at kp=%g kd=%g exceeds the exact bound "
-                            "%.6g", best.alpha, best.kp, best.kd, bound.upper_bound)
-            speedup = (best.alpha / cmp_rate.alpha if best.alpha is not None and cmp_rate
-                       is not None and cmp_rate.alpha and cmp_rate.alpha > 0 else None)
             same = cmp_gains is not None and (top.kp, top.kd) == (cmp_rate.kp, cmp_rate.kd)
             say(f"the polish proposes kp = {top.kp:.5g}, kd = {top.kd:.5g}: tight rate "
-                f"{_fmt(top.alpha)} ({top.bracket['lower_method']}) against "
-                f"{_fmt(designed.alpha)} at the certificate search's optimum"
+                f"{fmt_rate(top.alpha)} ({top.bracket['lower_method']}) against "
+                f"{fmt_rate(designed.alpha)} at the certificate search's optimum"
                 + (" (the compared gains themselves)" if same else ""))
         else:
             say("the polish found no better tight rate than the certificate search's optimum")
+
+    # the proposal's cheap certificate against its bound (a polish's proposal that only
+    # the tight footing certifies: its tight rate), and against the compared gains
+    consistent = speedup = None
+    if best is not None:
+        claimed = best.alpha if best.alpha is not None else tight["lower"]
+        consistent = mode_tables.is_consistent(claimed, bound.upper_bound)
+        if not consistent:
+            log.warning("design: certified %.6g at kp=%g kd=%g exceeds the exact bound %.6g",
+                        claimed, best.kp, best.kd, bound.upper_bound)
+        if best.alpha is not None and cmp_rate is not None and cmp_rate.alpha \
+                and cmp_rate.alpha > 0:
+            speedup = best.alpha / cmp_rate.alpha
     if tight and cmp_tight and tight["lower"] is not None and cmp_tight["lower"]:
         tight_speedup = tight["lower"] / cmp_tight["lower"]
     wall = time.perf_counter() - start
@@ -521,15 +442,6 @@ def design_gains(graph, variant="full", design: DesignSettings | None = None,
         compare_tight=cmp_tight, tight_speedup=tight_speedup,
         box=tuple(tuple(float(v) for v in r) for r in box_ranges), widened=widened,
         proposed_by=proposed_by, polish=tuple(polish), polish_evaluations=tev.n_evaluations)
-
-
-def _needs_polish(tight, cmp_tight):
-    """Whether the designed gains' cheap certificate may have misled the search: their
-    bracket needed refining (the cheap certificate was loose there), or the compared
-    gains are faster on the tight footing."""
-    if tight["refined"] not in ("no", "floor"):  # "floor": too slow to be refined
-        return True
-    return bool(cmp_tight) and _better(cmp_tight["lower"], tight["lower"])
 
 
 #: the gains' domain (:data:`domains.DOMAINS`): a box never widens beyond it

@@ -7,15 +7,21 @@ are loose, the best valid certificate is a polar one refined to the bracket targ
 gain points on that footing: :func:`tight_bracket` refines one point's bracket, and
 :class:`TightEvaluator` memoises the *tight rate* (the bracket's lower side, a proved
 certificate) over gain points, for the design's final polish, a short Nelder–Mead on
-it.  Nothing is random (the bounds' sequence search is seeded).
+it (:func:`polish_tight_rate`, run where :func:`needs_polish` says the cheap
+certificates may have misled the search).  Nothing is random (the bounds' sequence search
+is seeded).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import time
+
+import numpy as np
 
 from sdconsensus.analysis import mode_tables, refinement
+from sdconsensus.analysis.design_search import better, fmt_rate, keep_best, nelder_mead
 from sdconsensus.analysis.network_rate import (
     NetworkBound,
     NetworkRate,
@@ -120,3 +126,56 @@ class TightEvaluator:
         br = tight_bracket(ev, rate, bound, self.bracket, self.certification, self.search)
         self.n_evaluations += 1
         return self.add(rate, bound, br)
+
+
+def needs_polish(tight, cmp_tight):
+    """Whether the designed gains' cheap certificate may have misled the search: their
+    bracket needed refining (the cheap certificate was loose there), or the compared
+    gains are faster on the tight footing."""
+    if tight["refined"] not in ("no", "floor"):  # "floor": too slow to be refined
+        return True
+    return bool(cmp_tight) and better(cmp_tight["lower"], tight["lower"])
+
+
+def polish_tight_rate(tev: TightEvaluator, starts, box, step, xatol, tol, budget, say):
+    """One bounded Nelder–Mead run on the tight rate, from the best of ``starts``.
+
+    Parameters
+    ----------
+    tev : TightEvaluator
+    starts : list of TightPoint
+        Points already evaluated (:meth:`TightEvaluator.add`); the run starts at the one
+        with the best tight rate.
+    box : (ndarray, ndarray)
+        ``(lo, hi)`` in ``(ln k_p, ln k_d)``.
+    step : ndarray, shape (2,)
+        The initial simplex's edges in ``ln k``.
+    xatol, tol : float
+        Nelder–Mead's tolerance in ``ln k``, and the rates' tolerance (1/s; the run stops
+        below half of it).
+    budget : int
+        Points evaluated on the tight footing at most.
+    say : callable
+        Called with one line per point.
+
+    Returns
+    -------
+    (TightPoint, list of (kp, kd, tight rate))
+        The best point evaluated, and the accepted points from the start to it.
+    """
+    state = {"best": max(starts, key=lambda p: -math.inf if p.alpha is None else p.alpha)}
+    path = [(state["best"].kp, state["best"].kd, state["best"].alpha)]
+    say(f"polish on the tight footing from kp = {state['best'].kp:.5g}, kd = "
+        f"{state['best'].kd:.5g} (tight rate {fmt_rate(state['best'].alpha)}), at most "
+        f"{budget} points")
+    keep, start = keep_best(state, path), time.perf_counter()
+
+    def on_point(p):
+        keep(p)
+        say(f"polish point {tev.n_evaluations}/{budget}: kp = {p.kp:.5g}, kd = {p.kd:.5g}: "
+            f"[{fmt_rate(p.alpha)}, {p.bracket['upper']:.6g}] ({p.bracket['lower_method']}); "
+            f"best {fmt_rate(state['best'].alpha)} ({time.perf_counter() - start:.1f} s)")
+
+    nelder_mead(tev, np.log([state["best"].kp, state["best"].kd]), step, box, xatol, tol,
+                budget, on_point)
+    return state["best"], path
