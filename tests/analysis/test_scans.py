@@ -100,8 +100,21 @@ def test_a_point_takes_the_certificate_of_a_larger_tau_bar(monkeypatch):
     """Where the certificate of a larger τ̄ is better (a family's search can fall short at
     one point), the smaller τ̄ reports it, and says whose it is."""
     own = {0.5: 0.2, 0.75: 0.3, 1.0: None}
-    monkeypatch.setattr(scans.certify, "network_max_alpha",
-                        lambda fam, lams, ub, tol, factors: (own[fam.tau_bar], 0.6))
+    floors = []
+
+    def stub(fam, lams, ub, tol, factors, alpha_min=0.0):
+        # as network_max_alpha: nothing where the family cannot reach alpha_min
+        floors.append((fam.tau_bar, alpha_min))
+        a = own[fam.tau_bar]
+        return (a, 0.6) if a is not None and a >= alpha_min else (None, 0.6)
+
+    monkeypatch.setattr(scans.certify, "network_max_alpha", stub)
     rows = scans.tau_curve(EIG, 1.0, 2.0, [1.0, 0.75, 0.5], "full", "derived", CERT, n_grid=50)
     assert [(r["alpha"], r["from_tau_bar"]) for r in rows] == [(0.3, 0.75), (0.3, 0.75),
                                                                 (None, 1.0)]
+    # from the largest τ̄ down, each point searched above what it inherits
+    assert floors == [(1.0, 0.0), (0.75, 0.0), (0.5, 0.3)]
+    # a point certified at the inherited rate itself keeps its own certificate
+    own[0.5] = 0.3
+    rows = scans.tau_curve(EIG, 1.0, 2.0, [1.0, 0.75, 0.5], "full", "derived", CERT, n_grid=50)
+    assert [(r["alpha"], r["from_tau_bar"]) for r in rows][0] == (0.3, 0.5)

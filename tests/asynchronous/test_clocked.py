@@ -149,3 +149,60 @@ def test_periodic_broadcasting_with_unrelated_phases():
     cert = res.certificate
     assert clocked.check_clocked_certificate(
         lkf.model, dataclasses.replace(cert, h_min=0.5)) < 0
+
+
+def _problem_data(lkf):
+    """Clarabel's data (c, A, b) of the compiled programme at its parameters' values."""
+    data, _, _ = lkf.problem.get_problem_data("CLARABEL")
+    return data["c"], data["A"].toarray(), data["b"]
+
+
+def test_a_programme_restated_for_another_h_min_is_the_one_compiled_for_it():
+    """set_h_min changes the pieces' lengths (parameters) and nothing else: the data of
+    a programme compiled at h_min = 0.2 and re-stated at 0.5 (at the same α) equal those
+    of one compiled at 0.5, and its certificate carries the new knots and passes the
+    solver-free re-check there."""
+    reused = clocked.ClockedLKF(PATH3, KP, KD, "full", 1.0, 0.2)
+    reused.test(0.05)  # compiled, and solved, at h_min = 0.2
+    fresh = clocked.ClockedLKF(PATH3, KP, KD, "full", 1.0, 0.5)
+    assert reused.accepts(0.5) and reused.accepts(0.05)
+    reused.set_h_min(0.5)
+    np.testing.assert_array_equal(reused.knots, fresh.knots)
+    reused._set_alpha(0.1)
+    fresh._set_alpha(0.1)
+    for a, b in zip(_problem_data(reused), _problem_data(fresh), strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+    r = reused.test(0.1)
+    # every solve starts afresh: the margin does not depend on the solves before it
+    assert r.margin == pytest.approx(fresh.test(0.1).margin, rel=1e-9, abs=1e-14)
+    assert reused.test(0.1).margin == pytest.approx(r.margin, rel=1e-9, abs=1e-14)
+    assert r.certificate is not None and r.certificate.h_min == 0.5
+    np.testing.assert_array_equal(r.certificate.knots, fresh.knots)
+    assert clocked.check_clocked_certificate(reused.model, r.certificate) > 0
+    # h_min = tau_bar has a structure of its own: neither problem takes the other's
+    top = clocked.ClockedLKF(PATH3, KP, KD, "full", 1.0, 1.0)
+    assert not reused.accepts(1.0) and not top.accepts(0.5) and not reused.accepts(0.0)
+    with pytest.raises(ValueError, match="changes the pieces"):
+        reused.set_h_min(1.0)
+
+
+def test_certify_clocked_with_reuses_a_compiled_programme(monkeypatch):
+    """``problems`` keeps one programme per structure: a second h_min below tau_bar
+    re-states the first, h_min = tau_bar compiles its own."""
+    from sdconsensus.settings import AsyncSettings
+
+    built = []
+    real = clocked.ClockedLKF
+
+    class Counting(real):
+        def __init__(self, *a, **kw):
+            built.append(a[5])
+            super().__init__(*a, **kw)
+
+    monkeypatch.setattr(clocked, "ClockedLKF", Counting)
+    s = AsyncSettings(clocked_degree=2, clocked_pieces=1, clocked_tol=1e-2)
+    problems = []
+    for h in (0.2, 0.5, 1.0):
+        res = clocked.certify_clocked_with(PATH3, "full", s, h, 0.2, problems=problems)
+        assert res.certificate is None or res.certificate.h_min == h
+    assert built == [0.2, 1.0] and len(problems) == 2

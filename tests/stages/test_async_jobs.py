@@ -65,18 +65,26 @@ def test_experiment_files_and_table(tmp_path, saved, monkeypatch):
     io.write_json(out["json"], rec_cert)
     # the full protocol's certificate with h_min = 0.2 at the experiment's tau_bar (§3b),
     # below the bracket's slowest schedule there
+    # (one job for every h_min, one output each: here 0.2, and 1.0, which the bracket
+    # has no schedule for)
     clocked = str(tmp_path / "c.json")
-    async_jobs.asynchronous_clocked(bracket=brackets["full"], clocked=clocked,
+    clocked_1 = str(tmp_path / "c1.json")
+    async_jobs.asynchronous_clocked(bracket=brackets["full"], clocked=[clocked, clocked_1],
                                     asynchronous=SETTINGS.replace(clocked_degree=4,
                                                                   clocked_pieces=1,
                                                                   clocked_tol=5e-3),
-                                    spec="ring:4", min_interval=0.2, bgraph="ring-4",
-                                    hmin="0.2")
-    crec = io.read_json(clocked)
-    up = [r["upper"] for r in io.read_json(brackets["full"])["rows"]
-          if r["tau_bar"] == 1.0 and r["h_min"] == 0.2][0]
-    assert crec["attempted"] and crec["upper"] == up and 0 < crec["certified"] < up
+                                    spec="ring:4", min_interval=[0.2, 1.0], bgraph="ring-4")
+    crec, crec_1 = io.read_json(clocked), io.read_json(clocked_1)
+    ups = {r["h_min"]: r["upper"] for r in io.read_json(brackets["full"])["rows"]
+           if r["tau_bar"] == 1.0}
+    assert crec["attempted"] and crec["upper"] == ups[0.2] and 0 < crec["certified"] < ups[0.2]
     assert crec["checked"] > 0 and crec["solver_failures"] == 0
+    assert 1.0 not in ups and crec_1["h_min"] == 1.0 and crec_1["upper"] is None
+    assert not crec_1["attempted"] and "no positive rate" in crec_1["reason"]
+    with pytest.raises(ValueError, match="2 outputs for 1 values"):
+        async_jobs.asynchronous_clocked(bracket=brackets["full"], clocked=[clocked, clocked_1],
+                                        asynchronous=SETTINGS, spec="ring:4",
+                                        min_interval=[0.2], bgraph="ring-4")
     async_jobs.asynchronous_table(tables=[out["csv"]], records=[out["json"]], npz=[out["npz"]],
                                   certificates=str(certs), brackets=list(brackets.values()),
                                   clocked=[clocked], tables_out=tables_out, decay_figure=decay_fig,

@@ -7,6 +7,8 @@ rule asynchronous:
         npz="results/asynchronous/{graph}/{variant}.npz",
     log:
         "logs/asynchronous/{graph}/{variant}.log",
+    # among the longest jobs (30-45 s): started early, so that short ones fill the end
+    priority: 30
     conda:
         "../envs/sdconsensus.yaml"
     resources:
@@ -28,6 +30,8 @@ rule asynchronous_bracket:
         "logs/asynchronous/brackets/{bgraph}/{variant}.log",
     wildcard_constraints:
         bgraph="|".join(sorted(BRACKET_GRAPHS)) or "NONE",
+    # the clocked certificate waits for the full protocol's bracket
+    priority: 40
     conda:
         "../envs/sdconsensus.yaml"
     resources:
@@ -58,16 +62,18 @@ rule asynchronous_clocked:
     input:
         bracket="results/asynchronous/brackets/{bgraph}/full.json",
     output:
-        clocked="results/asynchronous/clocked/{bgraph}/h{hmin}.json",
+        clocked=CLOCKED_JOB_OUTPUTS,
     log:
-        "logs/asynchronous/clocked/{bgraph}/h{hmin}.log",
+        "logs/asynchronous/clocked/{bgraph}.log",
     wildcard_constraints:
         bgraph="|".join(sorted(CLOCKED_GRAPHS)) or "NONE",
-        hmin="|".join(re.escape(h) for h in sorted(CLOCKED_H_MIN)) or "NONE",
+    # the longest job of the default pipeline (a minute): started as soon as its bracket
+    # is there, so that it does not run alone at the end
+    priority: 50
     conda:
         "../envs/sdconsensus.yaml"
     resources:
-        runtime=15,
+        runtime=30,
         mem_mb=2000,
     params:
         asynchronous=settings(
@@ -83,7 +89,8 @@ rule asynchronous_clocked:
             ),
         ),
         spec=lambda wildcards: BRACKET_GRAPHS[wildcards.bgraph],
-        min_interval=lambda wildcards: CLOCKED_H_MIN[wildcards.hmin],
+        # one value per output, in its order
+        min_interval=list(CLOCKED_H_MIN.values()),
     script:
         "../../scripts/job.py"
 

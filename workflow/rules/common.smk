@@ -368,7 +368,8 @@ BRACKET_OUTPUTS = expand(
 
 # the full protocol's certificate with a minimum broadcast interval (docs/asynchronous.md
 # 3b): on the experiment's graphs that the bracket table also lists, at the experiment's
-# tau_bar, one job per bracket_h_min > 0 (about 30 s each on six agents)
+# tau_bar, for every bracket_h_min > 0; one job per graph, which compiles its programme
+# once for all of them (about 15 s an h_min on six agents)
 CLOCKED_GRAPHS = (
     [g for g in ASYNC_GRAPHS if g in BRACKET_GRAPHS and "full" in ASYNC["variants"]]
     if ASYNC["tau_bar"] in ASYNC["bracket_tau_bars"]
@@ -379,4 +380,9 @@ CLOCKED_OUTPUTS = expand(
     "results/asynchronous/clocked/{bgraph}/h{hmin}.json",
     bgraph=CLOCKED_GRAPHS,
     hmin=CLOCKED_H_MIN,
+)
+# one job's outputs (its graph a wildcard); a placeholder that nothing requests when no
+# h_min > 0 is listed, so that the rule keeps its wildcard
+CLOCKED_JOB_OUTPUTS = expand(
+    "results/asynchronous/clocked/{{bgraph}}/h{hmin}.json", hmin=CLOCKED_H_MIN or ["NONE"]
 )

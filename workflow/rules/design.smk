@@ -5,6 +5,8 @@ rule design:
         json="results/design/{graph}/{variant}.json",
     log:
         "logs/design/{graph}/{variant}.log",
+    # among the longest jobs (30-45 s): started early, so that short ones fill the end
+    priority: 30
     conda:
         "../envs/sdconsensus.yaml"
     resources:

@@ -59,6 +59,8 @@ def tau_curve(eigenvalues, kp, kd, tau_bars, variant, method,
     ``CertificationSettings()``).  A certificate valid up to τ̄' is valid at every smaller
     τ̄, so each point reports the best certificate among its own and those of the larger
     τ̄ of the list (monotone in τ̄ by construction); ``from_tau_bar`` says whose it is.
+    The points are certified from the largest τ̄ down, each searched above the
+    certificate it inherits only (``alpha_min`` of ``network_max_alpha``).
 
     Returns
     -------
@@ -67,26 +69,32 @@ def tau_curve(eigenvalues, kp, kd, tau_bars, variant, method,
     s = CertificationSettings() if certification is None else certification
     lams, _ = distinct_modes(eigenvalues)
     A, B = system_matrices(kp, kd, variant)
-    out = []
-    for tau in sorted(tau_bars):
-        cs = mode_parameter(variant, lams)
+    cs = mode_parameter(variant, lams)
+    out, best = [], None  # best: the point whose certificate holds at every smaller τ̄
+    # from the largest τ̄ down: a point only has to beat the certificate it inherits, so
+    # its search starts there (and stops at the first mode not certified there)
+    for tau in sorted(tau_bars, reverse=True):
         ub = [bounds.constant_sampling_bound(A, c * B, tau, n_grid, h_min=s.h_min).upper_bound
               for c in cs]
         fam = families.make(method, A, B, tau, s)
-        alpha, binding = certify.network_max_alpha(fam, lams, ub, s.tol, factors=cs)
-        out.append({"variant": variant, "method": method, "tau_bar": float(tau),
-                    "alpha": alpha, "binding_lambda": binding, "from_tau_bar": float(tau)})
+        inherit = best is not None and tau >= s.h_min
+        floor = best["alpha"] if inherit else 0.0
+        alpha, binding = certify.network_max_alpha(fam, lams, ub, s.tol, factors=cs,
+                                                   alpha_min=floor)
         if progress:
-            progress(f"tau_bar = {tau:g}: network alpha = {alpha} (binding lambda {binding})")
-    # a certificate valid for intervals up to τ̄' holds for every smaller τ̄ ≥ h_min:
-    # each point reports the best of its own and those of the larger τ̄
-    for i in range(len(out) - 2, -1, -1):
-        nxt = out[i + 1]
-        if (nxt["alpha"] is not None and out[i]["tau_bar"] >= s.h_min
-                and (out[i]["alpha"] is None or nxt["alpha"] > out[i]["alpha"])):
-            out[i].update(alpha=nxt["alpha"], binding_lambda=nxt["binding_lambda"],
-                          from_tau_bar=nxt["from_tau_bar"])
-    return out
+            progress(f"tau_bar = {tau:g}: network alpha = {alpha} (binding lambda {binding})"
+                     + (f", searched above {floor:.6g} (tau_bar = {best['from_tau_bar']:g})"
+                        if inherit else ""))
+        row = {"variant": variant, "method": method, "tau_bar": float(tau),
+               "alpha": alpha, "binding_lambda": binding, "from_tau_bar": float(tau)}
+        if inherit and (alpha is None or alpha < floor):
+            # a certificate valid for intervals up to τ̄' holds for every smaller τ̄ ≥ h_min
+            row.update(alpha=best["alpha"], binding_lambda=best["binding_lambda"],
+                       from_tau_bar=best["from_tau_bar"])
+        out.append(row)
+        if row["alpha"] is not None:
+            best = row
+    return out[::-1]
 
 
 def lambda_bounds(kp, kd, tau_bar, variant, lambdas, search: SearchSettings | None = None):

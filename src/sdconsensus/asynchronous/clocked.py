@@ -104,8 +104,10 @@ class ClockedLKF:
     Maximise ``t`` subject to ``P_0 − Σ E_jᵀG_jE_j ⪰ tI``, ``G_j + p_j ⪰ tI``,
     ``−He_α(P_0) − Σ U_jᵀH_jU_j ⪰ tI``, ``H_j − U_jΦ_jU_jᵀ ⪰ tI`` (every piece), the jump
     conditions ``⪰ tI`` on the pieces above ``h_min``, ``tr P_0 = d`` and the broadcast
-    gaps uncoupled in ``P_0`` (``P_0[r_j, r_k] = 0``, ``P_0[r_j, e]`` inside ``E_j``).  α is a
-    cvxpy parameter: cvxpy compiles the problem on the first solve and re-uses it.  (The
+    gaps uncoupled in ``P_0`` (``P_0[r_j, r_k] = 0``, ``P_0[r_j, e]`` inside ``E_j``).  α and
+    the pieces' lengths (with their powers) are cvxpy parameters: cvxpy compiles the
+    problem on the first solve and re-uses it for every α and, through :meth:`set_h_min`,
+    for every ``h_min`` below ``τ̄`` (the pieces change length, not number).  (The
     engine's dense coefficient rows would need about 1 GB for six agents; cvxpy keeps them
     sparse.)
 
@@ -135,11 +137,20 @@ class ClockedLKF:
             raise ValueError(f"degree must be one of {DEGREES}, got {degree!r}")
         model = self.model = event_model(adj, kp, kd, variant)
         domains.check("async_certify_agents", model.n, "async_certify_agents")
-        self.variant, self.tau_bar, self.h_min = variant, float(tau_bar), float(h_min)
-        self.degree, self.margin = int(degree), float(margin)
-        knots = self.knots = clock_knots(self.h_min, self.tau_bar, pieces)
+        self.variant, self.tau_bar = variant, float(tau_bar)
+        self.degree, self.margin, self.pieces = int(degree), float(margin), int(pieces)
+        knots = clock_knots(float(h_min), self.tau_bar, pieces)
+        # h_min = τ̄ has one piece and its broadcast condition at τ̄ only: a structure of
+        # its own, which set_h_min keeps
+        self._at_top = float(h_min) >= knots[-1]
         n, de, d, F = model.n, model.de, model.d, model.F
         alpha = self.alpha = cp.Parameter(nonneg=True)
+        # piece i's length L_i, its powers L_i^q (q ≤ degree) and α L_i^q, each a parameter
+        # of its own (a power or a product of parameters would not be DPP)
+        self._lengths = [[cp.Parameter(nonneg=True) for _ in range(self.degree)]
+                         for _ in range(len(knots) - 1)]
+        self._scaled = [[cp.Parameter(nonneg=True) for _ in range(self.degree)]
+                        for _ in range(len(knots) - 1)]
         t = self.t = cp.Variable()
         P0 = self.P0 = cp.Variable((d, d), symmetric=True)
         cons = [cp.trace(P0) == d]
@@ -156,24 +167,31 @@ class ClockedLKF:
             cons.append(E.T @ Dj @ E == D)
             T = U @ E.T
 
-            def phi(X, E=E, U=U):
-                return U @ _he(E.T @ X @ E, F, alpha) @ U.T
+            def phi(X, E=E, U=U, aX=None):
+                """``U He_α(EᵀXE) Uᵀ``; ``aX`` is ``αX`` where X holds parameters."""
+                if aX is None:
+                    return U @ _he(E.T @ X @ E, F, alpha) @ U.T
+                Y = E.T @ X @ E
+                return U @ (Y @ F + F.T @ Y + 2.0 * (E.T @ aX @ E)) @ U.T
 
-            A, Cj = np.zeros((k, k)), []
-            for i in range(len(knots) - 1):
-                Li = knots[i + 1] - knots[i]
+            A, aA, Cj = np.zeros((k, k)), np.zeros((k, k)), []
+            for i, (powers, scaled) in enumerate(zip(self._lengths, self._scaled,
+                                                     strict=True)):
+                Li = powers[0]
                 Cs = [cp.Variable((k, k), symmetric=True) for _ in range(self.degree)]
                 Cj.append(Cs)
                 _sos(cp, [Gj + A - t * Ik] + Cs, Li, k, cons)
-                flow = [Hj - phi(A) - t * Iu] + [np.zeros((u, u))] * self.degree
+                flow = [Hj - phi(A, aX=aA) - t * Iu] + [np.zeros((u, u))] * self.degree
                 for q in range(1, self.degree + 1):
                     flow[q - 1] = flow[q - 1] - q * (T @ Cs[q - 1] @ T.T)
                     flow[q] = flow[q] - phi(Cs[q - 1])
                 _sos(cp, flow, Li, u, cons)
-                if knots[i] >= self.h_min:  # h_min is a knot: the pieces above it
+                if i > 0:  # h_min is knot 1 (below τ̄): the pieces above it
                     _sos(cp, [Dj + A - t * Ik] + Cs, Li, k, cons)
-                A = A + sum(Li ** (q + 1) * Cs[q] for q in range(self.degree))
-            if self.h_min >= knots[-1]:
+                # p_j at the piece's end, and α times it
+                A = A + sum(powers[q] * Cs[q] for q in range(self.degree))
+                aA = aA + sum(scaled[q] * Cs[q] for q in range(self.degree))
+            if self._at_top:
                 # h_min = τ̄: every interval is τ̄, the broadcast condition holds at τ̄ only
                 cons.append(Dj + A - t * Ik >> 0)
             self.C.append(Cj)
@@ -187,7 +205,39 @@ class ClockedLKF:
         cons.append(t <= 1)
         self.problem = cp.Problem(cp.Maximize(t), cons)
         # the constraints α enters (the flow conditions): their duals give dt*/dα
-        self._with_alpha = [c for c in cons if c.parameters()]
+        ids = {alpha.id} | {par.id for row in self._scaled for par in row}
+        self._with_alpha = [c for c in cons if any(par.id in ids for par in c.parameters())]
+        self.set_h_min(h_min)
+
+    def accepts(self, h_min) -> bool:
+        """Whether :meth:`set_h_min` can re-state this problem for ``h_min`` (s)."""
+        try:
+            knots = clock_knots(float(h_min), self.tau_bar, self.pieces)
+        except ValueError:
+            return False
+        return ((float(h_min) >= knots[-1]) == self._at_top
+                and len(knots) - 1 == len(self._lengths))
+
+    def set_h_min(self, h_min):
+        """Re-state the conditions for broadcast intervals in ``[h_min, τ̄]`` (s): the
+        pieces' lengths change, the compiled problem stays.  ``h_min`` must keep the
+        structure (below ``τ̄``, or equal to it, as the constructor's)."""
+        if not self.accepts(h_min):
+            raise ValueError(f"h_min = {h_min!r} changes the pieces of this problem "
+                             f"(compiled for h_min {'=' if self._at_top else '<'} tau_bar)")
+        knots = clock_knots(float(h_min), self.tau_bar, self.pieces)
+        self.h_min, self.knots = float(h_min), knots
+        for powers, L in zip(self._lengths, np.diff(knots), strict=True):
+            for q, par in enumerate(powers):
+                par.value = float(L) ** (q + 1)
+        self._set_alpha(self.alpha.value or 0.0)
+
+    def _set_alpha(self, alpha):
+        """α and the products α L_i^q that stand for it beside the lengths."""
+        self.alpha.value = float(alpha)
+        for powers, scaled in zip(self._lengths, self._scaled, strict=True):
+            for par, sc in zip(powers, scaled, strict=True):
+                sc.value = float(alpha) * par.value
 
     def _slope(self, alpha):
         """``dt*/dα`` at the solution just found: by the envelope theorem, the sum over the
@@ -204,11 +254,11 @@ class ClockedLKF:
         signs = [-1.0 if isinstance(c, cp.constraints.Equality) else 1.0
                  for c in self._with_alpha]
         now = [np.asarray(c.expr.value, float) for c in self._with_alpha]
-        self.alpha.value = float(alpha) + 1.0
+        self._set_alpha(float(alpha) + 1.0)
         try:
             later = [np.asarray(c.expr.value, float) for c in self._with_alpha]
         finally:
-            self.alpha.value = float(alpha)
+            self._set_alpha(alpha)
         slope = sum(sg * float(np.sum(np.asarray(d, float) * (b - a)))
                     for sg, d, a, b in zip(signs, duals, now, later, strict=True))
         return slope if np.isfinite(slope) else None
@@ -240,12 +290,16 @@ class ClockedLKF:
 
         if not 0 <= alpha < np.inf:
             return Test(None, None, False)
-        self.alpha.value = float(alpha)
+        self._set_alpha(alpha)
         try:
             with warnings.catch_warnings():
                 # "solution may be inaccurate": the status says so, and the re-check decides
                 warnings.simplefilter("ignore", UserWarning)
-                self.problem.solve(solver="CLARABEL", **SOLVER_OPTIONS)
+                # a fresh solver each time: cvxpy's warm start would keep Clarabel's solver
+                # (and its scaling of the first data) and feed it the new data, which moved
+                # margins by up to 1e-3 of themselves, so that a result depended on the
+                # solves before it (along the search, and across set_h_min)
+                self.problem.solve(solver="CLARABEL", warm_start=False, **SOLVER_OPTIONS)
         except cp.error.SolverError:
             return Test(None, None, True)
         t = self.t.value
@@ -286,12 +340,24 @@ def certify_clocked(adj, kp: float, kd: float, variant: str, tau_bar: float, h_m
 
 
 def certify_clocked_with(adj, variant: str, settings, h_min: float, cap: float,
-                         progress=None) -> ModeCertificate:
+                         progress=None, problems=None) -> ModeCertificate:
     """:func:`certify_clocked` with the gains, τ̄ and ``clocked_*`` of an
     :class:`~sdconsensus.settings.AsyncSettings`, below ``cap`` (1/s, the slowest admissible
     schedule's rate) from :data:`GUESS_FRACTION` of it: the pipeline's job and the
-    command line search the same way."""
+    command line search the same way.
+
+    ``problems`` (optional, a list) keeps the compiled :class:`ClockedLKF` of ``adj``,
+    ``variant`` and ``settings`` between calls: a later ``h_min`` re-uses one that
+    :meth:`ClockedLKF.accepts` it (compiling costs about as much as a solve), and a new
+    one is appended.
+    """
     s = settings
-    return certify_clocked(adj, s.kp, s.kd, variant, s.tau_bar, h_min, tol=s.clocked_tol,
-                           alpha_max=cap, guess=GUESS_FRACTION * cap, degree=s.clocked_degree,
-                           pieces=s.clocked_pieces, progress=progress)
+    lkf = next((p for p in problems or () if p.accepts(h_min)), None)
+    if lkf is None:
+        lkf = ClockedLKF(adj, s.kp, s.kd, variant, s.tau_bar, h_min, degree=s.clocked_degree,
+                         pieces=s.clocked_pieces)
+        if problems is not None:
+            problems.append(lkf)
+    else:
+        lkf.set_h_min(h_min)
+    return lkf.max_alpha(s.clocked_tol, cap, guess=GUESS_FRACTION * cap, progress=progress)

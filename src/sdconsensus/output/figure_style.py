@@ -118,6 +118,9 @@ def save(fig, paths, dpi=150):
 
     for problem in layout_problems(fig):
         warnings.warn(problem, FigureLayoutWarning, stacklevel=2)
+    # the check's draw has placed everything: each format is drawn at that layout rather
+    # than running the layout engine again for each
+    fig.set_layout_engine("none")
     for p in paths:
         with atomic_path(p) as tmp:
             fig.savefig(tmp, dpi=dpi, metadata=_METADATA.get(tmp.suffix, {}))

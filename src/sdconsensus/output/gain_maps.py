@@ -174,7 +174,8 @@ def _cell_values(fig, cells, vmax):
     The font follows the cells' size on the laid-out canvas; below 3.5 pt (a large grid
     on a small figure) the colour alone carries the value.
     """
-    fig.canvas.draw()
+    # the layout as a draw places it, without rasterising (savefig draws it again)
+    fig.draw_without_rendering()
     for ax, Z, W in cells:
         box = ax.get_window_extent()
         w = box.width * 72 / fig.dpi / Z.shape[1]
@@ -187,5 +188,7 @@ def _cell_values(fig, cells, vmax):
             text = f"{Z[a, b]:.2f}"
             if W is not None and np.isfinite(W[a, b]):
                 text += f"\n{100 * W[a, b]:.0f}%"
+            # inside its cell: the layout need not measure it (hundreds of texts)
             ax.text(b, a, text, ha="center", va="center", fontsize=size,
-                    color="w" if Z[a, b] < 0.6 * vmax else "k", linespacing=0.9)
+                    color="w" if Z[a, b] < 0.6 * vmax else "k", linespacing=0.9,
+                    in_layout=False)

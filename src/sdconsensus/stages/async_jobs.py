@@ -90,44 +90,52 @@ def asynchronous_bracket(*, bracket, asynchronous, spec, bgraph, variant):
              time.perf_counter() - start)
 
 
-def asynchronous_clocked(*, bracket, clocked, asynchronous, spec, min_interval, bgraph, hmin):
-    """The full protocol's certificate for intervals in ``[h_min, τ̄]`` (§3b), ``h_min`` =
-    ``min_interval`` (the wildcard's value), searched below the slowest schedule of the
-    bracket at that pair (which no certificate exceeds)."""
+def asynchronous_clocked(*, bracket, clocked, asynchronous, spec, min_interval, bgraph):
+    """The full protocol's certificate for intervals in ``[h_min, τ̄]`` (§3b), for every
+    ``h_min`` of ``min_interval`` (s, one per path of ``clocked``, in order), each searched
+    below the slowest schedule of the bracket at that pair (which no certificate
+    exceeds).  One job per graph: the programme is compiled once and re-solved for every
+    ``h_min``."""
     from sdconsensus import graphs
     from sdconsensus.asynchronous.clocked import certify_clocked_with
 
-    s, h_min = asynchronous, float(min_interval)
-    start = time.perf_counter()
+    s = asynchronous
+    if len(clocked) != len(min_interval):
+        raise ValueError(f"{len(clocked)} outputs for {len(min_interval)} values of h_min")
     adj = graphs.from_spec(spec).adjacency
-    rows = [r for r in io.read_json(bracket)["rows"]
-            if r["tau_bar"] == s.tau_bar and r["h_min"] == h_min]
-    cap = float(rows[0]["upper"]) if rows else None
-    out = dict(graph=spec, variant="full", kp=s.kp, kd=s.kd, tau_bar=s.tau_bar, h_min=h_min,
-               degree=s.clocked_degree, pieces=s.clocked_pieces, tol=s.clocked_tol,
-               upper=cap, certified=None, attempted=False, reason=None)
-    if adj.shape[0] > s.certify_max_agents:
-        out["reason"] = f"{adj.shape[0]} agents > certify_max_agents = {s.certify_max_agents}"
-    elif cap is None or not cap > 0:
-        out["reason"] = "no positive rate: the slowest schedule found does not decay"
-    else:
-        log.info("%s tau_bar=%g h_min=%g: searching below the slowest schedule's %.6f 1/s",
-                 spec, s.tau_bar, h_min, cap)
-
-        def progress(alpha, test):
-            log.info(solve_line(alpha, test, time.perf_counter() - start))
-
-        res = certify_clocked_with(adj, "full", s, h_min, cap, progress=progress)
-        out.update(attempted=True, certified=res.alpha, solves=res.n_solves,
-                   solver_failures=res.solver_failures)
-        if res.certificate is not None:
-            out.update(checked=res.certificate.checked_margin, margin=res.certificate.margin)
+    rows = io.read_json(bracket)["rows"]
+    problems = []  # the compiled programmes, re-used along the h_min
+    for path, h_min in zip(clocked, map(float, min_interval), strict=True):
+        start = time.perf_counter()
+        caps = [r["upper"] for r in rows if r["tau_bar"] == s.tau_bar and r["h_min"] == h_min]
+        cap = float(caps[0]) if caps else None
+        out = dict(graph=spec, variant="full", kp=s.kp, kd=s.kd, tau_bar=s.tau_bar,
+                   h_min=h_min, degree=s.clocked_degree, pieces=s.clocked_pieces,
+                   tol=s.clocked_tol, upper=cap, certified=None, attempted=False, reason=None)
+        if adj.shape[0] > s.certify_max_agents:
+            out["reason"] = (f"{adj.shape[0]} agents > certify_max_agents = "
+                             f"{s.certify_max_agents}")
+        elif cap is None or not cap > 0:
+            out["reason"] = "no positive rate: the slowest schedule found does not decay"
         else:
-            out["reason"] = "the certificate search found no feasible rate"
-    out["seconds"] = round(time.perf_counter() - start, 1)
-    io.write_json(clocked, out)
-    log.info("clocked certificate %s h_min=%g: %s (upper %s) in %.1f s", bgraph, h_min,
-             out["certified"], cap, time.perf_counter() - start)
+            log.info("%s tau_bar=%g h_min=%g: searching below the slowest schedule's "
+                     "%.6f 1/s", spec, s.tau_bar, h_min, cap)
+
+            def progress(alpha, test, start=start):
+                log.info(solve_line(alpha, test, time.perf_counter() - start))
+
+            res = certify_clocked_with(adj, "full", s, h_min, cap, progress=progress,
+                                       problems=problems)
+            out.update(attempted=True, certified=res.alpha, solves=res.n_solves,
+                       solver_failures=res.solver_failures)
+            if res.certificate is not None:
+                out.update(checked=res.certificate.checked_margin,
+                           margin=res.certificate.margin)
+            else:
+                out["reason"] = "the certificate search found no feasible rate"
+        io.write_json(path, out)
+        log.info("clocked certificate %s h_min=%g: %s (upper %s) in %.1f s", bgraph, h_min,
+                 out["certified"], cap, time.perf_counter() - start)
 
 
 def asynchronous_table(*, tables, records, npz, certificates, brackets, clocked, tables_out,
