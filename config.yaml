@@ -136,7 +136,7 @@ asynchronous:
   tol: 1.0e-4        # bisection tolerance of the certificate (1/s)
   certify_max_agents: 8
   bound_starts: 4    # random starts of the slowest-schedule search
-  search_budget: 150 # schedules each search evaluates (exact periodic products, ~1.5 ms each)
+  search_budget: 150 # schedules each search evaluates (exact periodic products, ~1.2 ms each)
   search_h_floor: 0.01  # s: the shortest interval the search uses when h_min is below it
   # The full protocol's certificate with a minimum broadcast interval (docs/asynchronous.md
   # 3b), on the experiment's graphs at its tau_bar, for every bracket_h_min > 0.

@@ -3,6 +3,7 @@
     python benchmarks/bench_asynchronous.py [--agents 2000] [--horizon 20] [--degree 10]
                                             [--skip-certificate] [--tol 1e-3]
     python benchmarks/bench_asynchronous.py --reach
+    python benchmarks/bench_asynchronous.py --schedules 300
 
 Simulates the full protocol on a seeded sparse Watts–Strogatz graph with independent
 uniform per-agent broadcast intervals on [τ̄/10, τ̄] (τ̄ = 1 s) and prints events per
@@ -13,7 +14,10 @@ and the forward-weighted one of §3a, at h_min = 0 and 0.5 s) and times the sear
 largest rate at τ̄ = 1 s (the forward one also at tol 1e-4).  ``--reach`` instead prints
 what the forward-weighted certificate reaches on that example: its rate at τ̄ = 0.25, 0.5,
 1 and 2 s (tol 1e-3) and its largest τ̄ at rates 0 and 0.05 (tol 0.01 s), the table of
-docs/asynchronous.md §6.
+docs/asynchronous.md §6.  ``--schedules N`` instead times the exact rate of a periodic
+schedule (``periodic_schedule_rate``) on N seeded random schedules per graph (paper, ring:5,
+star:6) and variant, and one slowest-schedule search of the default budget (150
+schedules) on the paper graph, best of three repetitions each.
 """
 
 from __future__ import annotations
@@ -37,9 +41,13 @@ def main():
     ap.add_argument("--tol", type=float, default=1e-3, help="the searches' tolerance (1/s)")
     ap.add_argument("--reach", action="store_true",
                     help="the forward certificate's rates over tau_bar and its largest tau_bar")
+    ap.add_argument("--schedules", type=int, default=0, metavar="N",
+                    help="time the exact rates of N random periodic schedules per graph")
     args = ap.parse_args()
     if args.reach:
         return reach()
+    if args.schedules:
+        return schedules(args.schedules)
     spec = f"watts_strogatz:{args.agents}:{args.degree}:0.1:7"
     adj = graphs.sparse_from_spec(spec)
     rng = np.random.default_rng(1)
@@ -75,6 +83,37 @@ def main():
                   f"{fam.layout.size} variables, assembled in {t_build:.2f} s; "
                   f"alpha = {res.alpha:.4f} after {res.n_solves} solves in {t_search:.2f} s "
                   f"({t_search / res.n_solves:.2f} s per solve)", flush=True)
+
+
+def schedules(count):
+    from sdconsensus.asynchronous import async_upper_bound, periodic_schedule_rate
+
+    rng = np.random.default_rng(1)
+    cases = []
+    for spec in ("paper", "ring:5", "star:6"):
+        adj = graphs.from_spec(spec).adjacency
+        for variant in ("full", "position"):
+            for _ in range(count):
+                period = rng.uniform(0.5, 3.0)
+                inst = [np.sort(rng.uniform(0.0, period, rng.integers(1, 5)))
+                        for _ in range(adj.shape[0])]
+                cases.append((adj, variant, inst, period))
+    best = np.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for adj, variant, inst, period in cases:
+            periodic_schedule_rate(adj, 1.0, 2.0, variant, inst, period)
+        best = min(best, time.perf_counter() - t0)
+    print(f"periodic_schedule_rate: {len(cases)} random schedules (paper, ring:5, star:6; full "
+          f"and position) in {best:.2f} s, {1e3 * best / len(cases):.2f} ms each")
+    adj = graphs.from_spec("paper").adjacency
+    best = np.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        res = async_upper_bound(adj, 1.0, 2.0, "position", 1.0, np.random.default_rng(0))
+        best = min(best, time.perf_counter() - t0)
+    print(f"slowest-schedule search (paper, position, tau_bar = 1 s, budget 150): "
+          f"{res['rate']:.6f} 1/s after {res['evaluations']} schedules in {best:.3f} s")
 
 
 def reach():

@@ -55,3 +55,33 @@ def test_full_variant_decays_arbitrarily_slowly_under_fast_unequal_broadcasts():
         assert r["rate"] == pytest.approx(KP * PI @ periods / 2, rel=0.12)
         rates.append(r["rate"])
     assert rates[1] < 0.016 < 0.06 < rates[0]
+
+
+def test_the_networks_part_of_a_rate_is_shared_only_by_its_own_network():
+    """The schedule-independent part (consensus complement, disagreement projection,
+    broadcast vector) is computed once per network and gains: interleaving two graphs,
+    two gains and both variants gives the rates of each computed on its own, it is
+    read-only, and the consensus complement is orthonormal and orthogonal to consensus."""
+    from sdconsensus.asynchronous import schedules
+
+    ring = graphs.from_spec("ring:6").adjacency
+    inst = [np.array([0.0, 0.3 + 0.05 * j]) for j in range(6)]
+    cases = [(PAPER, 1.0, 2.0, "full"), (ring, 1.0, 2.0, "full"), (PAPER, 2.0, 1.0, "full"),
+             (PAPER, 1.0, 2.0, "position"), (ring, 2.0, 1.0, "position")]
+    alone = []
+    for case in cases:
+        schedules._cached_network.cache_clear()
+        alone.append(asy.periodic_schedule_rate(*case, inst, 1.2))
+    schedules._cached_network.cache_clear()
+    for _ in range(2):
+        for case, want in zip(cases, alone, strict=True):
+            assert asy.periodic_schedule_rate(*case, inst, 1.2) == want
+    assert schedules._cached_network.cache_info().currsize == len(cases)
+    net = schedules._network(PAPER, 1.0, 2.0, "full")
+    with pytest.raises(ValueError, match="read-only"):
+        net.Cq[0, 0] = 1.0
+    fixed = np.concatenate([np.tile([1.0, 0.0], 6), np.full(6, 1.0)])
+    np.testing.assert_allclose(net.Cq @ net.Cq.T, np.eye(17), atol=1e-12)
+    np.testing.assert_allclose(net.Cq @ fixed, 0.0, atol=1e-12)
+    with pytest.raises(ValueError, match="square"):
+        schedules._network(np.ones((2, 3)), 1.0, 2.0, "full")

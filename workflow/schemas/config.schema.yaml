@@ -431,7 +431,7 @@ properties:
       search_budget:
         description: >-
           Schedules one slowest-schedule search evaluates at most (each an exact periodic
-          product, about 1.5 ms on six agents).
+          product, about 1.2 ms on six agents).
         type: integer
         x-domain: async_budget
       clocked_degree:

@@ -11,6 +11,9 @@ Coordinates: ``y = (x_1, v_1, …, x_n, v_n)`` (agent-major), ``y_j = (x_j, v_j)
 
 from __future__ import annotations
 
+import functools
+from typing import NamedTuple
+
 import numpy as np
 from scipy.linalg import null_space
 
@@ -138,6 +141,38 @@ def cyclic_gaps(instants, period):
     return out
 
 
+class _Network(NamedTuple):
+    """What :func:`periodic_schedule_rate` needs of a network besides the schedule."""
+
+    A: np.ndarray  # (2, 2): one agent's matrix
+    W: np.ndarray  # (n, n): the weighted adjacency
+    b: np.ndarray  # (2,): the broadcast vector
+    Cq: np.ndarray  # (3n − 1, 3n): orthonormal rows spanning the complement of consensus
+    L: np.ndarray  # (2n, 2n): the disagreement's projection of (x, v)
+
+
+@functools.lru_cache(maxsize=32)
+def _cached_network(adj_bytes: bytes, n: int, kp: float, kd: float, variant: str) -> _Network:
+    adj = np.frombuffer(adj_bytes, dtype=float).reshape(n, n)
+    fixed = np.concatenate([np.kron(np.ones(n), [1.0, 0.0]), np.full(n, float(kp))])
+    deg = adj.sum(axis=1)
+    net = _Network(np.array([[0.0, 1.0], [-kp, -kd]]), weighted_adjacency(adj),
+                   broadcast_vector(kp, kd, variant), null_space(fixed[None]).T,
+                   np.kron(np.eye(n) - np.outer(np.ones(n), deg / deg.sum()), np.eye(2)))
+    for a in net:
+        a.setflags(write=False)  # shared between calls
+    return net
+
+
+def _network(adj, kp, kd, variant) -> _Network:
+    """The schedule-independent part of a rate, computed once per network and gains (the
+    slowest-schedule searches evaluate thousands of schedules of one network)."""
+    a = np.ascontiguousarray(adj, dtype=float)
+    if a.ndim != 2 or a.shape[0] != a.shape[1]:
+        raise ValueError(f"adjacency must be square, got shape {a.shape}")
+    return _cached_network(a.tobytes(), a.shape[0], float(kp), float(kd), str(variant))
+
+
 def periodic_schedule_rate(adj, kp: float, kd: float, variant: str, instants, period: float,
                            visible: float = 1e-6):
     """Exact decay rate of the network under a periodic asynchronous schedule.
@@ -175,10 +210,8 @@ def periodic_schedule_rate(adj, kp: float, kd: float, variant: str, instants, pe
         agent's broadcasts (s), the schedule is admissible for intervals in
         ``[h_min, τ̄]`` when ``h_min ≤ min_gap`` and ``max_gap ≤ τ̄``.
     """
-    b = broadcast_vector(kp, kd, variant)
-    W = weighted_adjacency(adj)
+    A, W, b, Cq, L = _network(adj, kp, kd, variant)
     n = W.shape[0]
-    A = np.array([[0.0, 1.0], [-kp, -kd]])
     inst = [np.sort(np.asarray(s, float).ravel()) for s in instants]
     if len(inst) != n or any(s.size == 0 for s in inst):
         raise ValueError("need at least one broadcast instant per agent")
@@ -186,15 +219,11 @@ def periodic_schedule_rate(adj, kp: float, kd: float, variant: str, instants, pe
         raise ValueError("broadcast instants must lie in [0, period)")
     gaps = np.concatenate(cyclic_gaps(inst, period))
     Pi = _monodromy(A, W, b, inst, period)
-    fixed = np.concatenate([np.kron(np.ones(n), [1.0, 0.0]), np.full(n, float(kp))])
-    Cq = null_space(fixed[None]).T
     mu, vec = np.linalg.eig(Cq @ Pi @ Cq.T)
     order = np.argsort(-np.abs(mu))
     mu, vec = mu[order], vec[:, order]
     # which eigenvectors the disagreement (x − 1πᵀx, v − 1πᵀv) sees: a mode with none
     # (the consensus velocity of the synchronous full protocol) leaves it unaffected
-    deg = np.asarray(adj, float).sum(axis=1)
-    L = np.kron(np.eye(n) - np.outer(np.ones(n), deg / deg.sum()), np.eye(2))
     part = np.linalg.norm(L @ (Cq.T @ vec)[:2 * n], axis=0) / np.linalg.norm(vec, axis=0)
     seen = part > visible
 
