@@ -184,6 +184,8 @@ def test_a_programme_restated_for_another_h_min_is_the_one_compiled_for_it():
     assert not reused.accepts(1.0) and not top.accepts(0.5) and not reused.accepts(0.0)
     with pytest.raises(ValueError, match="changes the pieces"):
         reused.set_h_min(1.0)
+    with pytest.raises(ValueError, match="h_min must lie in"):
+        reused.set_h_min(0.0)
 
 
 def test_certify_clocked_with_reuses_a_compiled_programme(monkeypatch):

@@ -209,23 +209,28 @@ class ClockedLKF:
         self._with_alpha = [c for c in cons if any(par.id in ids for par in c.parameters())]
         self.set_h_min(h_min)
 
+    def _fits(self, h_min, knots) -> bool:
+        """Whether ``knots`` (those of ``h_min``) have this problem's pieces."""
+        return (float(h_min) >= knots[-1]) == self._at_top and len(knots) - 1 == len(
+            self._lengths)
+
     def accepts(self, h_min) -> bool:
         """Whether :meth:`set_h_min` can re-state this problem for ``h_min`` (s)."""
         try:
             knots = clock_knots(float(h_min), self.tau_bar, self.pieces)
         except ValueError:
             return False
-        return ((float(h_min) >= knots[-1]) == self._at_top
-                and len(knots) - 1 == len(self._lengths))
+        return self._fits(h_min, knots)
 
     def set_h_min(self, h_min):
         """Re-state the conditions for broadcast intervals in ``[h_min, τ̄]`` (s): the
         pieces' lengths change, the compiled problem stays.  ``h_min`` must keep the
         structure (below ``τ̄``, or equal to it, as the constructor's)."""
-        if not self.accepts(h_min):
+        # an h_min outside (0, τ̄] is refused here, with clock_knots' own reason
+        knots = clock_knots(float(h_min), self.tau_bar, self.pieces)
+        if not self._fits(h_min, knots):
             raise ValueError(f"h_min = {h_min!r} changes the pieces of this problem "
                              f"(compiled for h_min {'=' if self._at_top else '<'} tau_bar)")
-        knots = clock_knots(float(h_min), self.tau_bar, self.pieces)
         self.h_min, self.knots = float(h_min), knots
         for powers, L in zip(self._lengths, np.diff(knots), strict=True):
             for q, par in enumerate(powers):
