@@ -87,15 +87,63 @@ def test_search_from_guess_restarts_from_zero_and_counts_every_solve():
         ok = a <= 0.3
         return engine.Test(object() if ok else None, 0.3 - a, False)
 
-    def search(lo):
-        return engine.max_alpha(test, 0.31, 1e-3, lo=lo, probe=False)
+    tops = []
+
+    def search(lo, hi):
+        tops.append(hi)
+        return engine.max_alpha(test, hi, 1e-3, lo=lo, probe=False)
 
     plain = engine.search_from_guess(search, 0.31)
     good = engine.search_from_guess(search, 0.31, guess=0.28)
     seen.clear()
+    tops.clear()
     wrong = engine.search_from_guess(search, 0.31, guess=0.305)
     assert seen[0] == 0.305 and 0.0 in seen  # the guess, then again from 0
+    assert tops == [0.31, 0.305]  # below a guess not certified
     for r in (plain, good, wrong):
         assert r.alpha == pytest.approx(0.3, abs=1e-3)
     assert good.n_solves < plain.n_solves and wrong.n_solves == len(seen)
     assert engine.search_from_guess(search, 0.31, guess=0.5).n_solves == plain.n_solves
+    # several guesses, largest first: the first certified starts the bracket, below
+    # every one that was not
+    seen.clear()
+    tops.clear()
+    ladder = engine.search_from_guess(search, 0.31, guess=[0.2, 0.305, 0.302])
+    assert seen[:3] == [0.305, 0.302, 0.2] and 0.0 not in seen
+    assert tops == [0.31, 0.305, 0.302]
+    assert ladder.alpha == pytest.approx(0.3, abs=1e-3) and ladder.n_solves == len(seen)
+    assert max(seen) <= 0.305 and all(a <= 0.302 for a in seen[2:])
+    # NaN, duplicates and guesses at or above the top are skipped, the order kept
+    seen.clear()
+    odd = engine.search_from_guess(search, 0.31, guess=[0.2, float("nan"), 0.305, 0.305, 0.31])
+    assert seen[:2] == [0.305, 0.2] and odd.alpha == pytest.approx(0.3, abs=1e-3)
+
+
+def test_search_from_guess_counts_a_solver_failure_and_reports_only_certificates():
+    """A solver failure at a guess is no certificate: the search goes on above it, a guess
+    whose search certifies nothing tops the later brackets, and every failure is counted."""
+    seen = []
+    limit = {"ok": 0.3}
+
+    def test(a):
+        seen.append(a)
+        if abs(a - 0.29) < 1e-12:
+            return engine.Test(None, None, True)  # the solver failed at the guess
+        ok = a <= limit["ok"]
+        return engine.Test(object() if ok else None, limit["ok"] - a, False)
+
+    def search(lo, hi):
+        return engine.max_alpha(test, hi, 1e-3, lo=lo, probe=False)
+
+    res = engine.search_from_guess(search, 0.31, guess=[0.29, 0.25])
+    assert res.solver_failures == 1 and res.n_solves == len(seen) and 0.25 not in seen
+    assert res.alpha == pytest.approx(0.3, abs=1e-3) and res.alpha <= 0.3
+    # certified only up to 0.27: the search above the failed guess finds nothing, and the
+    # next guess searches below it
+    seen.clear()
+    limit["ok"] = 0.27
+    res = engine.search_from_guess(search, 0.31, guess=[0.29, 0.25])
+    after = seen[seen.index(0.25):]
+    assert res.solver_failures == 1 and res.n_solves == len(seen)
+    assert res.alpha == pytest.approx(0.27, abs=1e-3) and res.alpha <= 0.27
+    assert all(a < 0.29 for a in after) and max(seen[:seen.index(0.25)]) < 0.31

@@ -30,6 +30,36 @@ def test_the_check_finds_a_cut_off_legend_and_colliding_ticks():
         figure_style.save(fig, [])
 
 
+def test_the_check_reads_the_raster_draw_at_its_resolution(tmp_path, monkeypatch):
+    """With a PNG among the paths, the check reads the PNG's draw (no draw of its own) at
+    the PNG's resolution: a cut-off legend still warns, and a figure whose y label sits
+    at the canvas edge, placed by that draw in its own pixels, does not."""
+    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+
+    draws = []
+    real = Figure.draw_without_rendering
+    monkeypatch.setattr(Figure, "draw_without_rendering",
+                        lambda self: draws.append(1) or real(self))
+    fig, ax = plt.subplots(figsize=(2, 2))
+    ax.plot([0, 1], [0, 1], label="a label far too long for this small canvas to hold")
+    ax.legend(loc="upper left", bbox_to_anchor=(0.5, 1.0))
+    with pytest.warns(figure_style.FigureLayoutWarning, match="legend lies outside"):
+        figure_style.save(fig, [tmp_path / "a.pdf", tmp_path / "a.png"], dpi=150)
+    assert not draws and (tmp_path / "a.pdf").stat().st_size and (tmp_path / "a.png").exists()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for dpi in (40, 150, 300):
+            fig, ax = plt.subplots(figsize=(3, 2.5), layout="constrained")
+            ax.plot([0, 1], [0.1, 0.3])
+            ax.set_ylabel(figure_style.RATE_LABEL)
+            ax.set_xlabel("x (s)")
+            figure_style.save(fig, [tmp_path / "b.pdf", tmp_path / "b.png"], dpi=dpi)
+    assert not draws
+    figure_style.save(plt.subplots()[0], [tmp_path / "c.pdf"])  # no raster: its own draw
+    assert draws == [1]
+
+
 def test_saving_twice_gives_the_same_bytes(tmp_path):
     import matplotlib.pyplot as plt
 

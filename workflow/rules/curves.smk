@@ -3,6 +3,9 @@ rule curve_lambda:
         tables=expand("results/curves/lambda_{{variant}}_{method}.csv", method=CURVE_METHODS),
     log:
         "logs/curves/lambda_{variant}.log",
+    # the curves' chain (certificates, bounds, brackets, their table and figures) ends at
+    # the report: ahead of the short jobs, so that it does not end the run alone
+    priority: 10
     conda:
         "../envs/sdconsensus.yaml"
     resources:
@@ -26,6 +29,7 @@ rule curve_tau:
         tables=expand("results/curves/tau_{{variant}}_{method}.csv", method=CURVE_METHODS),
     log:
         "logs/curves/tau_{variant}.log",
+    priority: 10
     conda:
         "../envs/sdconsensus.yaml"
     resources:
@@ -50,6 +54,7 @@ rule curve_bounds:
         tau="results/curves/tau_{variant}_bound.csv",
     log:
         "logs/curves/bounds_{variant}.log",
+    priority: 10
     conda:
         "../envs/sdconsensus.yaml"
     params:
@@ -75,6 +80,7 @@ rule curve_brackets_lambda:
         table="results/curves/brackets_lambda_{variant}.csv",
     log:
         "logs/curves/brackets_lambda_{variant}.log",
+    priority: 10
     conda:
         "../envs/sdconsensus.yaml"
     resources:
@@ -104,6 +110,7 @@ rule curve_brackets_tau:
         table="results/curves/brackets_tau_{variant}.csv",
     log:
         "logs/curves/brackets_tau_{variant}.log",
+    priority: 10
     conda:
         "../envs/sdconsensus.yaml"
     resources:
@@ -135,6 +142,7 @@ rule curve_brackets_table:
         table="results/curves/brackets.csv",
     log:
         "logs/curves/brackets.log",
+    priority: 10
     conda:
         "../envs/sdconsensus.yaml"
     script:
@@ -158,6 +166,7 @@ rule curve_figures:
         brackets=reported("results/figures/brackets", "brackets_figure", "Certificates"),
     log:
         "logs/curves/figures.log",
+    priority: 10
     conda:
         "../envs/sdconsensus.yaml"
     params:

@@ -5,6 +5,9 @@ rule graph:
         graph_json="results/graphs/{graph}.json",
     log:
         "logs/graph/{graph}.log",
+    # under a second, and most jobs wait for it (certificates, bounds, curves, design,
+    # simulations): first, ahead of the long jobs that need no graph
+    priority: 60
     conda:
         "../envs/sdconsensus.yaml"
     params:

@@ -4,6 +4,9 @@ rule sweep_chunk:
         brackets="results/sweeps/{sweep}/brackets/{chunk}.csv",
     log:
         "logs/sweeps/{sweep}/{chunk}.log",
+    # the gains map's chunks feed its figure and the report, the last jobs of the DAG:
+    # ahead of the short jobs, so that the last of them does not end the run alone
+    priority: 10
     conda:
         "../envs/sdconsensus.yaml"
     resources:
@@ -40,6 +43,7 @@ rule sweep_aggregate:
         table="results/sweeps/{sweep}.csv",
     log:
         "logs/sweeps/{sweep}.log",
+    priority: 10
     conda:
         "../envs/sdconsensus.yaml"
     params:
@@ -56,6 +60,7 @@ rule sweep_figure:
         figure=reported("results/figures/sweep_{sweep}_{kind}", "sweep", "Sweeps"),
     log:
         "logs/sweeps/{sweep}_{kind}_figure.log",
+    priority: 10
     conda:
         "../envs/sdconsensus.yaml"
     params:

@@ -329,9 +329,9 @@ class ClockedLKF:
                 progress(alpha, r)
             return r
 
-        def search(lo):
-            return max_alpha(test, float(alpha_max), tol, lo=lo, margin=self.margin,
-                             lam=self.h_min, probe=False)
+        def search(lo, hi):
+            return max_alpha(test, hi, tol, lo=lo, margin=self.margin, lam=self.h_min,
+                             probe=False)
 
         return search_from_guess(search, float(alpha_max), guess)
 

@@ -22,10 +22,11 @@ from sdconsensus.asynchronous.simulator import AsyncSimulation, simulate_async
 from sdconsensus.settings import AsyncSettings
 from sdconsensus.simulate import disagreement
 
-#: the certificate's search starts its bracket at this fraction of the slowest schedule's
-#: rate (on the paper's example the certificate is 99 % of it; where it is lower the search
-#: starts again from 0, one solve lost)
-GUESS_FRACTION = 0.95
+#: the certificate's search starts its bracket at the first of these fractions of the
+#: slowest schedule's rate that it certifies, tried from the largest (on the paper's
+#: example the certificate is 99 % of it); each one found infeasible costs a solve and
+#: tops the bracket after it, and below the last the search starts from 0
+GUESS_FRACTIONS = (0.985, 0.95)
 
 
 def disagreement_norm(x, v, pi):
@@ -158,7 +159,7 @@ def async_experiment(adj, variant: str, settings: AsyncSettings | None = None,
             "protocol (docs/asynchronous.md 5); not searched")
     elif certify:
         cert = certify_forward(adj, s.kp, s.kd, variant, s.tau_bar, h_min=h_min, tol=s.tol,
-                               alpha_max=cap, guess=GUESS_FRACTION * cap,
+                               alpha_max=cap, guess=[f * cap for f in GUESS_FRACTIONS],
                                progress=solved).alpha
         say(f"certificate: {cert} 1/s in {time.perf_counter() - t0:.1f} s")
     return dict(rows=rows, slowest_schedule_rate=float(bound["rate"]),

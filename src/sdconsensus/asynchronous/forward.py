@@ -423,9 +423,11 @@ class ForwardLKF:
                   guess=None, progress=None) -> ModeCertificate:
         """Largest certified α below ``alpha_max`` at ``τ̄`` (default: the constructor's).
 
-        ``guess`` (1/s, optional) is a rate likely to be certified: the bracket starts
-        there, which saves solves when it is (a narrow bracket below the cap), and the
-        search starts again from 0 when it is not (one solve lost).  ``progress``
+        ``guess`` (1/s, optional; a rate or several, tried from the largest down) is a
+        rate likely to be certified: the bracket starts at the first that is, which
+        saves solves (a narrow bracket below the cap), and one found infeasible costs a
+        solve and tops the brackets after it (:func:`~sdconsensus.engine.search_from_guess`;
+        after the last, the search starts from 0).  ``progress``
         (optional) is called with ``(α, Test)`` after every solve (each takes seconds on
         six agents).
         """
@@ -437,11 +439,11 @@ class ForwardLKF:
                 progress(alpha, r)
             return r
 
-        def search(lo):
+        def search(lo, hi):
             # no probe just below the cap: the cap is an upper bound (a schedule's rate),
             # which a certificate of this form does not reach, so it would be a lost solve
-            return max_alpha(test, float(alpha_max), tol, lo=lo, margin=self.margin,
-                             lam=tau_bar, probe=False)
+            return max_alpha(test, hi, tol, lo=lo, margin=self.margin, lam=tau_bar,
+                             probe=False)
 
         return search_from_guess(search, float(alpha_max), guess)
 

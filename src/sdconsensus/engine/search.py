@@ -202,15 +202,32 @@ def max_alpha(test, hi, tol, *, lo=0.0, margin=DEFAULT_MARGIN, probe=True, lam=N
 
 
 def search_from_guess(search, hi, guess=None) -> ModeCertificate:
-    """``search(lo)`` (a :func:`max_alpha` run from ``lo``) started at ``guess`` when it lies
-    in ``(0, hi)``, and again from 0 if nothing is certified from there (the solves of both
-    counted): a good guess narrows the bracket, a wrong one costs its solves only."""
-    if guess is not None and 0 < guess < hi:
-        first = search(float(guess))
+    """``search(lo, hi)`` (a :func:`max_alpha` run in ``[lo, hi]``) started at ``guess``.
+
+    ``guess`` is a rate, or a sequence of rates tried from the largest down, likely to be
+    certified: the first that is starts the bracket, which saves solves (a narrow bracket
+    below ``hi``).  One found infeasible costs its solve (a solver failure there, the
+    search of the bracket above it) and becomes the top of the brackets after it: nothing
+    above it is searched, so the result stays a certified rate, at worst a lower one where
+    feasibility is not monotone.  After the last, the search runs from 0.  Guesses outside
+    ``(0, hi)`` and not finite are ignored; the solves and solver failures of every
+    attempt are counted in the result.
+    """
+    guesses = [] if guess is None else np.atleast_1d(np.asarray(guess, float)).tolist()
+    guesses = [g for g in guesses if np.isfinite(g)]  # NaN would break the order
+    solves = failures = 0
+    top = float(hi)
+    for g in sorted(guesses, reverse=True):
+        if not 0 < g < top:
+            continue
+        first = search(float(g), top)
+        solves += first.n_solves
+        failures += first.solver_failures
         if first.alpha is not None:
+            first.n_solves, first.solver_failures = solves, failures
             return first
-        again = search(0.0)
-        again.n_solves += first.n_solves
-        again.solver_failures += first.solver_failures
-        return again
-    return search(0.0)
+        top = float(g)
+    again = search(0.0, top)
+    again.n_solves += solves
+    again.solver_failures += failures
+    return again

@@ -76,15 +76,17 @@ def _texts(fig):
     return out
 
 
-def layout_problems(fig, tol=1.0):
+def layout_problems(fig, tol=1.0, drawn=False):
     """What a reader of the saved canvas would miss, as one line per problem.
 
     A title, axis label or legend (every entry of it) that reaches outside the canvas,
     and tick labels of one axis that overlap each other, as matplotlib's renderer places
-    them (the figure is drawn).  ``tol`` is in pixels at the figure's dpi.
+    them (the figure is drawn, unless ``drawn`` says a draw has just placed them).
+    ``tol`` is in pixels at the figure's dpi.
     """
-    # the layout as a draw places it, without rasterising (savefig draws it again)
-    fig.draw_without_rendering()
+    if not drawn:
+        # the layout as a draw places it, without rasterising (savefig draws it again)
+        fig.draw_without_rendering()
     r = fig.canvas.get_renderer()
     W, H = fig.bbox.width, fig.bbox.height
     problems = []
@@ -112,19 +114,42 @@ def save(fig, paths, dpi=150):
     """Save ``fig`` to every path (suffix picks the format), atomically, then close it.
 
     A :class:`FigureLayoutWarning` names every text of the figure that the canvas cuts
-    off or that overlaps another (see :func:`layout_problems`).
+    off or that overlaps another (see :func:`layout_problems`), in pixels at ``dpi``
+    where a PNG is among the paths: the PNG is written first, and the check reads its
+    draw.
     """
     import warnings
+    from pathlib import Path
 
-    for problem in layout_problems(fig):
-        warnings.warn(problem, FigureLayoutWarning, stacklevel=2)
-    # the check's draw has placed everything: each format is drawn at that layout rather
+    # one draw places everything: the first format's (a raster one, which draws every
+    # artist), which the check then reads, and the others are drawn at its layout rather
     # than running the layout engine again for each
+    paths = sorted((Path(p) for p in paths), key=lambda p: p.suffix.lower() != ".png")
+    first = paths[:1] if paths and paths[0].suffix.lower() == ".png" else []
+    if first:
+        _save_one(fig, first[0], dpi)
+        # that draw left some positions in its own pixels (an axis label's offset from
+        # its tick labels): the check reads them at its resolution, to the same tolerance
+        # in inches as at the figure's
+        own = fig.dpi
+        fig.set_dpi(dpi)
+        try:
+            problems = layout_problems(fig, tol=dpi / own, drawn=True)
+        finally:
+            fig.set_dpi(own)
+    else:
+        problems = layout_problems(fig)
+    for problem in problems:
+        warnings.warn(problem, FigureLayoutWarning, stacklevel=2)
     fig.set_layout_engine("none")
-    for p in paths:
-        with atomic_path(p) as tmp:
-            fig.savefig(tmp, dpi=dpi, metadata=_METADATA.get(tmp.suffix, {}))
+    for p in paths[len(first):]:
+        _save_one(fig, p, dpi)
     plt.close(fig)
+
+
+def _save_one(fig, path, dpi):
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, metadata=_METADATA.get(tmp.suffix.lower(), {}))
 
 
 #: colour, line style and marker of each method's curves and lines
