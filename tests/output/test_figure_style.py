@@ -30,36 +30,6 @@ def test_the_check_finds_a_cut_off_legend_and_colliding_ticks():
         figure_style.save(fig, [])
 
 
-def test_the_check_reads_the_raster_draw_at_its_resolution(tmp_path, monkeypatch):
-    """With a PNG among the paths, the check reads the PNG's draw (no draw of its own) at
-    the PNG's resolution: a cut-off legend still warns, and a figure whose y label sits
-    at the canvas edge, placed by that draw in its own pixels, does not."""
-    import matplotlib.pyplot as plt
-    from matplotlib.figure import Figure
-
-    draws = []
-    real = Figure.draw_without_rendering
-    monkeypatch.setattr(Figure, "draw_without_rendering",
-                        lambda self: draws.append(1) or real(self))
-    fig, ax = plt.subplots(figsize=(2, 2))
-    ax.plot([0, 1], [0, 1], label="a label far too long for this small canvas to hold")
-    ax.legend(loc="upper left", bbox_to_anchor=(0.5, 1.0))
-    with pytest.warns(figure_style.FigureLayoutWarning, match="legend lies outside"):
-        figure_style.save(fig, [tmp_path / "a.pdf", tmp_path / "a.png"], dpi=150)
-    assert not draws and (tmp_path / "a.pdf").stat().st_size and (tmp_path / "a.png").exists()
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        for dpi in (40, 150, 300):
-            fig, ax = plt.subplots(figsize=(3, 2.5), layout="constrained")
-            ax.plot([0, 1], [0.1, 0.3])
-            ax.set_ylabel(figure_style.RATE_LABEL)
-            ax.set_xlabel("x (s)")
-            figure_style.save(fig, [tmp_path / "b.pdf", tmp_path / "b.png"], dpi=dpi)
-    assert not draws
-    figure_style.save(plt.subplots()[0], [tmp_path / "c.pdf"])  # no raster: its own draw
-    assert draws == [1]
-
-
 def test_saving_twice_gives_the_same_bytes(tmp_path):
     import matplotlib.pyplot as plt
 
@@ -75,6 +45,41 @@ def test_saving_twice_gives_the_same_bytes(tmp_path):
     assert out[0][0][:5] == b"%PDF-" and out[0][1][:4] == b"\x89PNG"
     assert b"sdconsensus" in out[0][0]  # the fixed producer
     assert not list(tmp_path.glob(".*"))  # no temporary file left
+    # an upper-case suffix gets the same fixed metadata
+    upper = []
+    for name in ("c", "d"):
+        fig, ax = plt.subplots(figsize=(3, 2), layout="constrained")
+        ax.plot([0, 1, 2], [1, 0, 2])
+        figure_style.save(fig, [tmp_path / f"{name}.PDF"], dpi=40)
+        upper.append((tmp_path / f"{name}.PDF").read_bytes())
+    assert upper[0] == upper[1] and b"sdconsensus" in upper[0]
+
+
+def test_a_legend_fits_at_the_resolution_the_png_is_saved_at():
+    """Small text is hinted wider, relative to the canvas, at 150 dpi than at 100: a legend
+    row that fits the figure at its own 100 dpi is cut off in a 150 dpi PNG unless the
+    legend is fitted at the wider of the two."""
+    import matplotlib.pyplot as plt
+
+    labels = ["empirical rate (one run)", "slowest asynchronous schedule found",
+              "synchronous exact bound", "synchronous best valid certificate",
+              "asynchronous certificate"]
+    cols = {}
+    try:
+        for dpi in (100, 150):
+            figure_style.apply_style({"dpi": dpi})
+            fig, ax = plt.subplots(figsize=(6.4, 4), dpi=100, layout="constrained")
+            handles = [ax.plot([0, 1], label=lab)[0] for lab in labels]
+            leg = figure_style.fitting_legend(fig, handles, labels, 3)
+            assert fig.dpi == 100  # left as it was
+            fig.set_dpi(dpi)
+            width = leg.get_window_extent(fig.canvas.get_renderer()).width
+            assert width <= fig.bbox.width
+            cols[dpi] = leg._ncols
+            plt.close(fig)
+    finally:
+        figure_style.apply_style(None)
+    assert cols == {100: 3, 150: 2}
 
 
 def test_style_and_layout_helpers():

@@ -55,7 +55,7 @@ def apply_style(style):
     s.update(style or {})
     plt.rcParams.update({"font.size": s["font_size"], "pdf.fonttype": 42,
                          "svg.hashsalt": "sdconsensus", "axes.grid": True,
-                         "grid.alpha": 0.3})
+                         "grid.alpha": 0.3, "savefig.dpi": s["dpi"]})
     return s
 
 
@@ -76,17 +76,15 @@ def _texts(fig):
     return out
 
 
-def layout_problems(fig, tol=1.0, drawn=False):
+def layout_problems(fig, tol=1.0):
     """What a reader of the saved canvas would miss, as one line per problem.
 
     A title, axis label or legend (every entry of it) that reaches outside the canvas,
     and tick labels of one axis that overlap each other, as matplotlib's renderer places
-    them (the figure is drawn, unless ``drawn`` says a draw has just placed them).
-    ``tol`` is in pixels at the figure's dpi.
+    them (the figure is drawn).  ``tol`` is in pixels at the figure's dpi.
     """
-    if not drawn:
-        # the layout as a draw places it, without rasterising (savefig draws it again)
-        fig.draw_without_rendering()
+    # the layout as a draw places it, without rasterising (savefig draws it again)
+    fig.draw_without_rendering()
     r = fig.canvas.get_renderer()
     W, H = fig.bbox.width, fig.bbox.height
     problems = []
@@ -114,42 +112,19 @@ def save(fig, paths, dpi=150):
     """Save ``fig`` to every path (suffix picks the format), atomically, then close it.
 
     A :class:`FigureLayoutWarning` names every text of the figure that the canvas cuts
-    off or that overlaps another (see :func:`layout_problems`), in pixels at ``dpi``
-    where a PNG is among the paths: the PNG is written first, and the check reads its
-    draw.
+    off or that overlaps another (see :func:`layout_problems`).
     """
     import warnings
-    from pathlib import Path
 
-    # one draw places everything: the first format's (a raster one, which draws every
-    # artist), which the check then reads, and the others are drawn at its layout rather
-    # than running the layout engine again for each
-    paths = sorted((Path(p) for p in paths), key=lambda p: p.suffix.lower() != ".png")
-    first = paths[:1] if paths and paths[0].suffix.lower() == ".png" else []
-    if first:
-        _save_one(fig, first[0], dpi)
-        # that draw left some positions in its own pixels (an axis label's offset from
-        # its tick labels): the check reads them at its resolution, to the same tolerance
-        # in inches as at the figure's
-        own = fig.dpi
-        fig.set_dpi(dpi)
-        try:
-            problems = layout_problems(fig, tol=dpi / own, drawn=True)
-        finally:
-            fig.set_dpi(own)
-    else:
-        problems = layout_problems(fig)
-    for problem in problems:
+    for problem in layout_problems(fig):
         warnings.warn(problem, FigureLayoutWarning, stacklevel=2)
+    # the check's draw has placed everything: each format is drawn at that layout rather
+    # than running the layout engine again for each
     fig.set_layout_engine("none")
-    for p in paths[len(first):]:
-        _save_one(fig, p, dpi)
+    for p in paths:
+        with atomic_path(p) as tmp:
+            fig.savefig(tmp, dpi=dpi, metadata=_METADATA.get(tmp.suffix.lower(), {}))
     plt.close(fig)
-
-
-def _save_one(fig, path, dpi):
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi, metadata=_METADATA.get(tmp.suffix.lower(), {}))
 
 
 #: colour, line style and marker of each method's curves and lines
@@ -247,14 +222,28 @@ def shared_legend(fig, n, ncol=3):
 
 
 def fitting_legend(fig, handles, labels, ncol):
-    """A legend below the panels in as many columns (at most ``ncol``) as the width holds."""
-    r = fig.canvas.get_renderer()
-    for k in range(min(ncol, len(labels)), 0, -1):
-        leg = fig.legend(handles, labels, ncol=k, fontsize="small", loc="outside lower center",
-                         frameon=False)
-        if k == 1 or leg.get_window_extent(r).width <= fig.bbox.width - 4:
-            return leg
-        leg.remove()
+    """A legend below the panels in as many columns (at most ``ncol``) as the width holds.
+
+    The width is measured at the larger of the figure's resolution and the PNG's
+    (``savefig.dpi``, which :func:`apply_style` sets): text is hinted to other widths at
+    other resolutions, a long legend row of small text about 6 % wider, relative to the
+    canvas, at 150 dpi than at 100, so a legend that fits at one may be cut off at the
+    other.
+    """
+    saved = plt.rcParams["savefig.dpi"]
+    own = fig.dpi
+    widest = max(own, saved) if isinstance(saved, (int, float)) else own
+    fig.set_dpi(widest)
+    try:
+        r = fig.canvas.get_renderer()
+        for k in range(min(ncol, len(labels)), 0, -1):
+            leg = fig.legend(handles, labels, ncol=k, fontsize="small",
+                             loc="outside lower center", frameon=False)
+            if k == 1 or leg.get_window_extent(r).width <= fig.bbox.width - 4 * widest / own:
+                return leg
+            leg.remove()
+    finally:
+        fig.set_dpi(own)
 
 
 def mark_uncertified(ax, x, alpha, method, color=None, level=None):
