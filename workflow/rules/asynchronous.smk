@@ -7,7 +7,8 @@ rule asynchronous:
         npz="results/asynchronous/{graph}/{variant}.npz",
     log:
         "logs/asynchronous/{graph}/{variant}.log",
-    # among the longest jobs (the position protocol 15-30 s): started early, so that short ones fill the end
+    # among the longest jobs (the position protocol 15-30 s): started early, so that short
+    # ones fill the end
     priority: 30
     conda:
         "../envs/sdconsensus.yaml"
