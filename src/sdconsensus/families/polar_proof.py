@@ -196,23 +196,6 @@ def _segment_norm_bounds(ev, a, b):
     return d0 * up, d1 * up, d2 * up, xi * up
 
 
-def _theta_curvature(E, P, d0, xi):
-    """A bound on ``|∂²F/∂θ²|`` over a cell: the smaller of two (docs/polar.md).
-
-    Directly, ``E(H + G)‖Φ‖² + P₂``; and, using ``F(0, θ) ≡ 0`` (it vanishes like h),
-    ``E[Hξ(2 + ξ) + L_H ξ/√(1 − ξ²) + 2G(1 + ξ)ξ] + (E − 1)P₂`` with ``ξ ≥ ‖Φ − I‖ < 1``.
-    """
-    P0, P1, P2, P3 = P
-    G = math.sqrt(4 * P0 ** 2 + P1 ** 2)
-    H = math.sqrt((2 * P0) ** 2 + 2 * P1 ** 2 + (2 * P0 + P2) ** 2)
-    dH = 2 * H + math.sqrt((2 * P1) ** 2 + 2 * P2 ** 2 + (2 * P1 + P3) ** 2)
-    direct = E * (H + G) * d0 ** 2 + P2
-    small = np.where(xi < 0.9, xi, 0.9)
-    near = E * (H * xi * (2 + xi) + dH * small / np.sqrt(1 - small ** 2)
-                + 2 * G * (1 + xi) * xi) + (E - 1) * P2
-    return np.where(xi < 0.9, np.minimum(direct, near), direct)
-
-
 def _bisect_increasing(f, hi, iters=48):
     """Largest α in ``[0, hi]`` with ``f(α) ≤ 0``, entry by entry, for a vectorised ``f``
     that increases in α (``−inf`` where ``f(0) > 0``)."""
@@ -359,16 +342,9 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
                Vu=corners(grid[0]), V=corners(grid[1]), p=corners(grid[2]))
     evaluated, target = he.size * (n0 + 1), cap  # corner values computed (the budget)
 
-    def box_bound(bx, alpha, norms=None):
-        """Each box's bound on F at the rate ``alpha ≥ 0``, and its two remainders
-        (``norms``: the boxes' :func:`_segment_norm_bounds`, if already known)."""
-        hc = np.stack([bx["ha"], bx["ha"], bx["hb"], bx["hb"]])
-        d0, d1, d2, xi = _segment_norm_bounds(ev, bx["ha"], bx["hb"]) if norms is None else norms
-        rem_h = (bx["hb"] - bx["ha"]) ** 2 * mhh(alpha, bx["hb"], d0, d1, d2)
-        rem_t = (bx["tb"] - bx["ta"]) ** 2 * _theta_curvature(np.exp(2 * alpha * bx["hb"]),
-                                                              ev.P, d0, xi)
-        corner = (np.exp(2 * alpha * hc) * bx["Vu"] - bx["p"]).max(axis=0)
-        return corner + (rem_h + rem_t) / 8 * (1 + 1e-12) + fp, rem_h, rem_t
+    def box_bound(bx):
+        """The boxes' bounds on F as a function of the rate (:class:`_BoxBounds`)."""
+        return _BoxBounds(bx, _segment_norm_bounds(ev, bx["ha"], bx["hb"]), ev.P, fp)
 
     def take(bx, keep):
         return {k: (v[:, keep] if v.ndim == 2 else v[keep]) for k, v in bx.items()}
@@ -383,13 +359,13 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
             return -np.inf, boxes + sum(d["ha"].size for d in done)
         goal = max(target - tol, 0.0)
         least = min(least, goal)
-        F, rem_h, rem_t = box_bound(box, goal)
+        F, rem_h, rem_t = box_bound(box).parts(goal)
         ok = (F <= 0) | (evaluated > max_nodes)
         if ok.any():
             fin = take(box, ok)
             # a finished box that fails at the floor bounds the rate below it
             if (floor > goal or evaluated > max_nodes) and floor > -np.inf \
-                    and not box_bound(fin, max(floor, 0.0))[0].max() <= 0:
+                    and not box_bound(fin)(max(floor, 0.0)).max() <= 0:
                 return -np.inf, boxes + sum(d["ha"].size for d in done) + int(ok.sum())
             done.append(fin)
         if ok.all():
@@ -402,22 +378,7 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
     # one α for all finished boxes: each box's bound increases with α, so the largest α
     # with every bound negative is the least of the boxes' own rates; it lies between
     # the lowest goal a box passed and the target (none is proved above a node's rate)
-    norms = _segment_norm_bounds(ev, fin["ha"], fin["hb"])
-
-    def holds(a):
-        return box_bound(fin, a, norms)[0].max() <= 0
-
-    lo, hi = least, min(cap, target)
-    if not holds(lo):  # boxes finished only by the budget
-        lo = -np.inf if not holds(0.0) else 0.0
-        hi = least
-    if holds(hi):
-        lo = hi
-    for _ in range(40 if lo == 0.0 else 24):
-        if not (lo > -np.inf and hi - lo > 1e-12 * max(1.0, hi)):
-            break
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if holds(mid) else (lo, mid)
+    lo = _largest_holding(box_bound(fin), least, min(cap, target))
     alpha = min(lo, cap)
     if h_min == 0 and alpha > 0:
         # the strip (0, h_s], h_s the first cell's edge: F ≤ h(g + (h_s/2) M_hh) there
@@ -430,6 +391,99 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
 
         alpha = min(alpha, float(_bisect_increasing(strip_total, np.array([alpha]))[0]))
     return float(alpha), boxes
+
+
+class _BoxBounds:
+    """Each box's bound on ``F`` (:func:`polar_rate`) as a function of the rate α ≥ 0:
+    the largest of its four corner values plus the interpolation remainders
+    ``(Δh² sup|∂²F/∂h²| + Δθ² sup|∂²F/∂θ²|)/8`` and the floating-point error ``fp``.
+    What does not depend on α is computed once, on construction, so that a search over α
+    (the final bisection) repeats only the rest.
+
+    Called with ``(alpha, idx)``, the bounds of the boxes ``idx`` (an index array, or
+    ``None`` for all); :meth:`parts` gives the two remainders as well.
+    """
+
+    def __init__(self, bx, norms, P, fp):
+        P0, P1, P2, P3 = P
+        d0, d1, d2, xi = norms
+        G = math.sqrt(4 * P0 ** 2 + P1 ** 2)
+        H = math.sqrt((2 * P0) ** 2 + 2 * P1 ** 2 + (2 * P0 + P2) ** 2)
+        dH = 2 * H + math.sqrt((2 * P1) ** 2 + 2 * P2 ** 2 + (2 * P1 + P3) ** 2)
+        small = np.where(xi < 0.9, xi, 0.9)
+        self.P0, self.P2, self.G, self.HG, self.fp = P0, P2, G, H + G, fp
+        self.ha, self.hb, self.Vu, self.p = bx["ha"], bx["hb"], bx["Vu"], bx["p"]
+        self.d0, self.d1, self.d0sq = d0, d1, d0 ** 2
+        self.c_d1, self.c_d2 = H * d1 ** 2, G * d0 * d2  # the terms of M_hh without α
+        # |∂²F/∂θ²| ≤ the smaller of two bounds (docs/polar.md), E = e^{2αh_b}: directly
+        # E(H + G)‖Φ‖² + P₂; and, using F(0, θ) ≡ 0 (it vanishes like h), with
+        # ξ ≥ ‖Φ − I‖ < 1, E[Hξ(2 + ξ) + L_H ξ/√(1 − ξ²) + 2G(1 + ξ)ξ] + (E − 1)P₂
+        self.near = (H * xi * (2 + xi) + dH * small / np.sqrt(1 - small ** 2)
+                     + 2 * G * (1 + xi) * xi)
+        self.close = xi < 0.9
+        self.dh2, self.dt2 = (bx["hb"] - bx["ha"]) ** 2, (bx["tb"] - bx["ta"]) ** 2
+
+    def parts(self, alpha, idx=None):
+        """``(bound, rem_h, rem_t)`` of the boxes ``idx`` at the rate ``alpha``."""
+        def at(x):
+            return x if idx is None else x[..., idx]
+
+        ea, eb = np.exp(2 * alpha * at(self.ha)), np.exp(2 * alpha * at(self.hb))
+        d0, d0sq = at(self.d0), at(self.d0sq)
+        mhh = eb * (4 * alpha ** 2 * self.P0 * d0sq + 4 * alpha * self.G * d0 * at(self.d1)
+                    + at(self.c_d1) + at(self.c_d2))
+        direct = eb * self.HG * d0sq + self.P2
+        near = eb * at(self.near) + (eb - 1) * self.P2
+        rem_h = at(self.dh2) * mhh
+        rem_t = at(self.dt2) * np.where(at(self.close), np.minimum(direct, near), direct)
+        Vu, p = at(self.Vu), at(self.p)
+        corner = np.maximum(np.maximum(ea * Vu[0] - p[0], ea * Vu[1] - p[1]),
+                            np.maximum(eb * Vu[2] - p[2], eb * Vu[3] - p[3]))
+        return corner + (rem_h + rem_t) / 8 * (1 + 1e-12) + self.fp, rem_h, rem_t
+
+    def __call__(self, alpha, idx=None):
+        return self.parts(alpha, idx)[0]
+
+
+def _largest_holding(bound_at, least, top):
+    """The largest α (to 1e-12 of itself) at which every finished box's bound
+    (``bound_at``, a :class:`_BoxBounds`) is ≤ 0, searched from the lowest goal a box
+    passed (``least``) up to ``top``; ``−inf`` if none holds even at 0.
+
+    A bisection.  A box whose bound holds at the bracket's top holds below it (the bound
+    increases with α), so only the boxes failing there are evaluated at the next point.
+    The answer is then checked on every box, and the bisection repeated on all of them
+    if that check fails: the result never rests on the monotonicity of rounded values.
+    """
+    def holds(a):
+        return bound_at(a).max() <= 0
+
+    def bisect(prune):
+        lo, hi = least, top
+        if not holds(lo):  # boxes finished only by the budget
+            lo = -np.inf if not holds(0.0) else 0.0
+            hi = least
+        F = bound_at(hi)
+        failing = np.flatnonzero(~(F <= 0)) if prune else None  # NaN counts as failing
+        if F.max() <= 0:
+            lo = hi
+        for _ in range(40 if lo == 0.0 else 24):
+            if not (lo > -np.inf and hi - lo > 1e-12 * max(1.0, hi)):
+                break
+            mid = 0.5 * (lo + hi)
+            F = bound_at(mid, failing)
+            if F.max() <= 0:
+                lo = mid
+            else:
+                hi = mid
+                if prune:
+                    failing = failing[~(F <= 0)]
+        return lo
+
+    alpha = bisect(prune=True)
+    if alpha > -np.inf and not holds(alpha):
+        alpha = bisect(prune=False)
+    return alpha
 
 
 def _split(box, split_h, ev):
