@@ -5,9 +5,10 @@ refused in one line when they cannot be used."""
 import numpy as np
 import pytest
 
-from sdconsensus import domains, graphs
+from sdconsensus import domains, families, graphs
 from sdconsensus.analysis import bounds
 from sdconsensus.analysis.network_rate import (
+    SEARCH_ORDER,
     RateEvaluator,
     graph_eigenvalues,
     network_bound,
@@ -30,6 +31,25 @@ def test_several_methods_take_the_best_per_mode():
     assert both.alpha >= one.alpha - TOL
     assert both.alpha > 0.2  # beyond what derived alone certifies (0.1418)
     assert both.binding_method == "lifted"
+
+
+def test_the_methods_are_searched_lifted_first_in_any_configured_order():
+    """The configured order changes neither which method binds nor the rate (beyond the
+    search tolerance), only the cost: lifted first spares derived's own search."""
+    assert set(families.VALID_METHODS) <= set(SEARCH_ORDER)
+    eig = graphs.spectrum(graphs.from_spec("paper").adjacency).eigenvalues
+    cert = CertificationSettings(tol=1e-4)
+    runs = {}
+    for methods in [("derived", "lifted"), ("lifted", "derived")]:
+        ev = RateEvaluator(eig, TAU, VARIANT, methods, cert)
+        runs[methods] = (ev(1.0, 2.0), ev.n_solves)
+    (a, solves_a), (b, solves_b) = runs.values()
+    assert a == b and solves_a == solves_b  # the same searches, whatever the order
+    alone = RateEvaluator(eig, TAU, VARIANT, ("lifted",), cert)
+    lifted = alone(1.0, 2.0)
+    assert a.alpha == lifted.alpha and a.binding_method == "lifted"
+    # derived, searched above lifted's rate at every mode, costs one or two solves each
+    assert alone.n_solves < solves_a <= alone.n_solves + 2 * len(np.unique(eig[1:]))
 
 
 def test_the_network_bound_is_the_smallest_mode_bound():

@@ -89,13 +89,14 @@ def test_solver_failures_never_reach_stdout(capfd):
 
 @pytest.mark.parametrize("method", ["derived", "lifted"])
 def test_one_clarabel_solver_is_kept_and_updated(method):
-    """The solver object is built once per (points, equilibration) and updated at every
-    later step and mode, with Clarabel's options of engine.CLARABEL_OPTIONS."""
+    """The solver object is built once per (points, equilibration, cone form) and updated
+    at every later step and mode, with Clarabel's options of engine.CLARABEL_OPTIONS."""
     A, B = system_matrices(1.0, 2.0, "full")
     fam = families.make(method, A, B, 1.0)
     fam.max_alpha(LAM2)
     solvers = fam.program_for(LAM2)._solvers
-    assert list(solvers) == [(1, True)]
-    first = solvers[(1, True)]
+    key = (1, True, True)  # one point, equilibrated, 2 × 2 blocks as second-order cones
+    assert list(solvers) == [key]
+    first = solvers[key]
     res = fam.max_alpha(-0.9009688679024188)
-    assert res.n_solves > 1 and list(solvers) == [(1, True)] and solvers[(1, True)] is first
+    assert res.n_solves > 1 and list(solvers) == [key] and solvers[key] is first

@@ -38,6 +38,11 @@ from sdconsensus.settings import CertificationSettings, SearchSettings
 
 #: grid of the constant-sampling bound that only orders the modes (cheap; not reported)
 ORDER_GRID = 64
+#: the order in which a gain point searches its methods: the strong and cheap lifted
+#: family first, so that the others search only above its rate (one that cannot beat
+#: it costs a solve or two).  Each mode's rate is the best of them in any order, to the
+#: search tolerance (``benchmarks/bench_design.py`` times the design)
+SEARCH_ORDER = ("lifted", "derived", "polar")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -200,7 +205,7 @@ class RateEvaluator:
         A, B = modes.system_matrices(kp, kd, self.variant)
         h_min = self.certification.h_min
         fams = {m: families.make(m, A, B, self.tau_bar, self.certification)
-                for m in self.methods}
+                for m in sorted(self.methods, key=SEARCH_ORDER.index)}
         # the order of the modes only saves solves (the weakest mode first)
         order_bounds = [bounds.constant_sampling_bound(A, c * B, self.tau_bar, n_grid=ORDER_GRID,
                                                        refine=False, h_min=h_min).upper_bound

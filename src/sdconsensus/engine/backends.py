@@ -26,6 +26,7 @@ import warnings
 import numpy as np
 
 from sdconsensus.engine.layout import svec_index
+from sdconsensus.engine.soc_form import soc_form
 
 log = logging.getLogger(__name__)
 
@@ -36,6 +37,10 @@ DEFAULT_FALLBACK = ("clarabel-noeq", "SCS")
 #: on two cores, where the pipeline already runs one job per core; QDLDL as long on the
 #: clock-dependent one and 4 times as long on the forward-weighted one
 CLARABEL_OPTIONS = {"direct_solve_method": "faer", "max_threads": 1}
+#: Clarabel gets each 2 × 2 PSD block as the second-order cone it is
+#: (:mod:`sdconsensus.engine.soc_form`): the same problem, the lifted family's solved
+#: about 3.5 times as fast
+SECOND_ORDER_CONES = True
 #: options of a fallback solver: a first-order solver on an ill-conditioned problem
 #: (huge gains) would otherwise iterate for minutes before giving up; a bounded
 #: attempt that fails is "not certified", as any failure is (Clarabel through cvxpy
@@ -159,8 +164,8 @@ def solve_clarabel(program, points, equilibrate, solvers):
     equilibrate : bool
         Clarabel's equilibration (off: the ``"clarabel-noeq"`` fallback).
     solvers : dict
-        The solver objects kept between solves, keyed by ``(len(points), equilibrate)``;
-        a kept one only has its data updated.
+        The solver objects kept between solves, keyed by ``(len(points), equilibrate,
+        second-order form)``; a kept one only has its data updated.
 
     Returns
     -------
@@ -173,7 +178,14 @@ def solve_clarabel(program, points, equilibrate, solvers):
 
     c = program.compiled(len(points))
     vals, b = program.data(points)
-    key = (len(points), equilibrate)
+    if SECOND_ORDER_CONES and "soc" not in c:
+        c["soc"] = soc_form(c)
+    soc = c.get("soc") if SECOND_ORDER_CONES else None
+    pattern, kinds = ((c["rows"], c["indptr"]), c["kinds"]) if soc is None else (
+        (soc.rows, soc.indptr), soc.kinds)
+    if soc is not None:
+        vals, b = soc.T @ vals, soc.R @ b
+    key = (len(points), equilibrate, soc is not None)
     solver = solvers.get(key)
     if solver is None:
         st = clarabel.DefaultSettings()
@@ -187,9 +199,9 @@ def solve_clarabel(program, points, equilibrate, solvers):
         st.equilibrate_enable = equilibrate
         q = np.zeros(program.nvar + 1)
         q[-1] = -1.0
-        Amat = sparse.csc_matrix((vals, c["rows"], c["indptr"]), shape=c["shape"])
+        Amat = sparse.csc_matrix((vals, *pattern), shape=c["shape"])
         solver = clarabel.DefaultSolver(sparse.csc_matrix((program.nvar + 1,) * 2), q, Amat, b,
-                                        _merge_cones(c["kinds"]), st)
+                                        _merge_cones(kinds), st)
         solvers[key] = solver
     else:
         solver.update(A=vals, b=b)
@@ -199,7 +211,7 @@ def solve_clarabel(program, points, equilibrate, solvers):
         return Solution(status, None, None, "clarabel")
     z = np.asarray(sol.x)
     # sensitivity of the optimum: d(−t*)/dθ = yᵀ(dA/dθ z − db/dθ), y the duals
-    y = np.asarray(sol.z)
+    y = np.asarray(sol.z) if soc is None else soc.R.T @ np.asarray(sol.z)
     w = y[c["rows"]] * z[c["cols"]]
     grad = (c["Bv"] @ y - c["V"] @ w).reshape(len(points), program.n_params)
     return Solution("optimal", z[:-1], float(z[-1]), "clarabel", grad)
@@ -236,8 +248,9 @@ def solve_dense_lp(program, points):
 def _merge_cones(kinds):
     """Clarabel cones for rows of the given kinds.
 
-    A kind ``k ≥ 2`` is a ``k × k`` PSD block, ``1`` one nonnegative row, ``0`` one
-    equality row; runs of 1s and of 0s are merged into one cone.
+    A kind ``k ≥ 2`` is a ``k × k`` PSD block, ``−3`` a second-order cone of dimension 3
+    (a 2 × 2 block in :func:`~sdconsensus.engine.soc_form.soc_form`'s form), ``1`` one
+    nonnegative row, ``0`` one equality row; runs of 1s and of 0s are merged into one cone.
     """
     import clarabel
 
@@ -253,6 +266,8 @@ def _merge_cones(kinds):
             out.append(clarabel.ZeroConeT(n))
         elif k == 1:
             out.append(clarabel.NonnegativeConeT(n))
+        elif k == -3:
+            out.extend([clarabel.SecondOrderConeT(3)] * n)
         else:
             out.extend([clarabel.PSDTriangleConeT(k)] * n)
     return out

@@ -1,0 +1,101 @@
+"""The 2 × 2 PSD blocks of a compiled programme as second-order cones, for Clarabel.
+
+A symmetric ``[[a, b], [b, c]]`` is PSD exactly when ``a + c ≥ ‖(a − c, 2b)‖``: the same
+set, so the margin problem and its optimum are unchanged.  In Clarabel's triangular vector
+``s = (a, √2 b, c)`` (:func:`~sdconsensus.engine.layout.svec_index`) that is ``M s`` in the
+second-order cone of dimension 3, with
+
+    M = [[1, 0, 1], [1, 0, −1], [0, √2, 0]].
+
+A second-order cone costs Clarabel a few vector operations per iteration where a PSD
+cone costs an eigendecomposition and a Cholesky factorisation: on the lifted family's
+programmes (38 blocks of 2 × 2 at the paper's example) a solve took 0.43–0.53 ms instead
+of 1.56–1.88 ms, in as many iterations, and the derived LMI's 10 % less; the optimal
+margins agreed to 1e-8 (``benchmarks/bench_cones.py``).
+
+The map acts on the rows of ``A`` and ``b`` (``A' = R A``, ``b' = R b``, ``R`` block
+diagonal: ``M`` on each 2 × 2 block, the identity elsewhere), so Clarabel's duals ``z'``
+of the new rows are those of the old ones through ``z = Rᵀ z'``.  The new nonzero
+pattern is fixed with the old one, and the new values are a sparse linear map of the old
+values (``T``), so a data update stays one sparse product.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+#: the rows of a 2 × 2 block's triangular vector ``(a, √2 b, c)`` in the cone's form
+M = np.array([[1.0, 0.0, 1.0], [1.0, 0.0, -1.0], [0.0, np.sqrt(2.0), 0.0]])
+
+
+@dataclasses.dataclass(frozen=True)
+class SocForm:
+    """A compiled pattern's second-order-cone form.
+
+    Attributes
+    ----------
+    rows, indptr : ndarray
+        CSC pattern of ``A' = R A`` (shape unchanged).
+    T : scipy.sparse.csr_matrix, shape (nnz', nnz)
+        The values of ``A'`` from those of ``A``.
+    R : scipy.sparse.csr_matrix, shape (m, m)
+        The row map (``b' = R b``, duals ``z = Rᵀ z'``).
+    kinds : list of int
+        The cone of each row block: as the programme's, with ``−3`` for a second-order
+        cone of dimension 3 in place of each 2 × 2 PSD block.
+    """
+
+    rows: np.ndarray
+    indptr: np.ndarray
+    T: object
+    R: object
+    kinds: list
+
+
+def soc_form(compiled) -> SocForm | None:
+    """The second-order-cone form of ``compiled`` (:meth:`AffineConicProgram.compiled`),
+    or ``None`` if it has no 2 × 2 PSD block."""
+    from scipy import sparse
+
+    kinds = list(compiled["kinds"])
+    if 2 not in kinds:
+        return None
+    m = compiled["shape"][0]
+    ri, rk, rw = [], [], []  # R's entries (row, column, weight)
+    row, out_kinds = 0, []
+    for k in kinds:
+        size = 1 if k in (0, 1) else k * (k + 1) // 2
+        if k == 2:
+            i, j = np.nonzero(M)
+            ri.append(row + i)
+            rk.append(row + j)
+            rw.append(M[i, j])
+            out_kinds.append(-3)
+        else:
+            ri.append(row + np.arange(size))
+            rk.append(row + np.arange(size))
+            rw.append(np.ones(size))
+            out_kinds.append(k)
+        row += size
+    R = sparse.csr_matrix((np.concatenate(rw), (np.concatenate(ri), np.concatenate(rk))),
+                          shape=(m, m))
+    # the old entries in CSC order: (row k, column j), value index e
+    old_rows = np.asarray(compiled["rows"])
+    old_cols = np.repeat(np.arange(len(compiled["indptr"]) - 1), np.diff(compiled["indptr"]))
+    Rc = R.tocsc()
+    counts = np.diff(Rc.indptr)[old_rows]
+    e = np.repeat(np.arange(old_rows.size), counts)
+    starts = np.repeat(Rc.indptr[old_rows], counts)
+    within = np.arange(e.size) - np.repeat(np.cumsum(counts) - counts, counts)
+    new_rows, weights = Rc.indices[starts + within], Rc.data[starts + within]
+    new_cols = old_cols[e]
+    # the new pattern in CSC order, and each contribution's place in it
+    key = new_cols.astype(np.int64) * m + new_rows
+    uniq, place = np.unique(key, return_inverse=True)
+    rows = (uniq % m).astype(old_rows.dtype)
+    cols = uniq // m
+    indptr = np.searchsorted(cols, np.arange(len(compiled["indptr"])))
+    T = sparse.csr_matrix((weights, (place, e)), shape=(uniq.size, old_rows.size))
+    return SocForm(rows, indptr.astype(np.asarray(compiled["indptr"]).dtype), T, R, out_kinds)
