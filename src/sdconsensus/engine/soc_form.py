@@ -59,28 +59,24 @@ def soc_form(compiled) -> SocForm | None:
     or ``None`` if it has no 2 × 2 PSD block."""
     from scipy import sparse
 
-    kinds = list(compiled["kinds"])
-    if 2 not in kinds:
+    kinds = np.asarray(compiled["kinds"])
+    pairs = kinds == 2
+    if not pairs.any():
         return None
     m = compiled["shape"][0]
-    ri, rk, rw = [], [], []  # R's entries (row, column, weight)
-    row, out_kinds = 0, []
-    for k in kinds:
-        size = 1 if k in (0, 1) else k * (k + 1) // 2
-        if k == 2:
-            i, j = np.nonzero(M)
-            ri.append(row + i)
-            rk.append(row + j)
-            rw.append(M[i, j])
-            out_kinds.append(-3)
-        else:
-            ri.append(row + np.arange(size))
-            rk.append(row + np.arange(size))
-            rw.append(np.ones(size))
-            out_kinds.append(k)
-        row += size
-    R = sparse.csr_matrix((np.concatenate(rw), (np.concatenate(ri), np.concatenate(rk))),
-                          shape=(m, m))
+    sizes = np.where(kinds >= 2, kinds * (kinds + 1) // 2, 1)
+    starts = np.cumsum(sizes) - sizes
+    # R: M on the rows of each 2 × 2 block, the identity on every other row
+    mi, mj = np.nonzero(M)
+    first = starts[pairs]
+    in_pair = np.zeros(m, bool)
+    in_pair[(first[:, None] + np.arange(3)).ravel()] = True
+    alone = np.flatnonzero(~in_pair)
+    ri = np.concatenate([alone, (first[:, None] + mi).ravel()])
+    rk = np.concatenate([alone, (first[:, None] + mj).ravel()])
+    rw = np.concatenate([np.ones(alone.size), np.tile(M[mi, mj], first.size)])
+    R = sparse.csr_matrix((rw, (ri, rk)), shape=(m, m))
+    out_kinds = np.where(pairs, -3, kinds).tolist()
     # the old entries in CSC order: (row k, column j), value index e
     old_rows = np.asarray(compiled["rows"])
     old_cols = np.repeat(np.arange(len(compiled["indptr"]) - 1), np.diff(compiled["indptr"]))
