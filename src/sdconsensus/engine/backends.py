@@ -211,7 +211,7 @@ def solve_clarabel(program, points, equilibrate, solvers):
         return Solution(status, None, None, "clarabel")
     z = np.asarray(sol.x)
     # sensitivity of the optimum: d(−t*)/dθ = yᵀ(dA/dθ z − db/dθ), y the duals
-    y = np.asarray(sol.z) if soc is None else soc.R.T @ np.asarray(sol.z)
+    y = np.asarray(sol.z) if soc is None else soc.RT @ np.asarray(sol.z)
     w = y[c["rows"]] * z[c["cols"]]
     grad = (c["Bv"] @ y - c["V"] @ w).reshape(len(points), program.n_params)
     return Solution("optimal", z[:-1], float(z[-1]), "clarabel", grad)

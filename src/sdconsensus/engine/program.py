@@ -277,8 +277,11 @@ class AffineConicProgram:
             return sparse.csr_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(c))),
                                      shape=shape)
 
+        V, Bv = mat(vr, vc, vv, shape_v), mat(br, bc, bv, shape_b)
+        # the transposes kept as well: a solve takes both products, and transposing a
+        # sparse matrix at every solve cost as much as the products themselves
         out = dict(rows=rows, cols=cols, indptr=indptr, shape=mask.shape, v0=A0[rows, cols],
-                   V=mat(vr, vc, vv, shape_v), b0=b0, Bv=mat(br, bc, bv, shape_b), kinds=kinds)
+                   V=V, b0=b0, Bv=Bv, VT=V.T.tocsr(), BvT=Bv.T.tocsr(), kinds=kinds)
         self._compiled[n_points] = out
         return out
 
@@ -286,7 +289,7 @@ class AffineConicProgram:
         """Nonzero values of ``A`` (in the compiled pattern) and ``b`` at ``points``."""
         c = self.compiled(len(points))
         P = np.asarray(points, float).reshape(-1)
-        return c["v0"] + c["V"].T @ P, c["b0"] + c["Bv"].T @ P
+        return c["v0"] + c["VT"] @ P, c["b0"] + c["BvT"] @ P
 
     def block_values(self, x, p):
         """The value of every block at variables ``x`` and parameters ``p``.

@@ -40,8 +40,8 @@ class SocForm:
         CSC pattern of ``A' = R A`` (shape unchanged).
     T : scipy.sparse.csr_matrix, shape (nnz', nnz)
         The values of ``A'`` from those of ``A``.
-    R : scipy.sparse.csr_matrix, shape (m, m)
-        The row map (``b' = R b``, duals ``z = Rᵀ z'``).
+    R, RT : scipy.sparse.csr_matrix, shape (m, m)
+        The row map (``b' = R b``) and its transpose (duals ``z = Rᵀ z'``).
     kinds : list of int
         The cone of each row block: as the programme's, with ``−3`` for a second-order
         cone of dimension 3 in place of each 2 × 2 PSD block.
@@ -51,6 +51,7 @@ class SocForm:
     indptr: np.ndarray
     T: object
     R: object
+    RT: object
     kinds: list
 
 
@@ -94,4 +95,5 @@ def soc_form(compiled) -> SocForm | None:
     cols = uniq // m
     indptr = np.searchsorted(cols, np.arange(len(compiled["indptr"])))
     T = sparse.csr_matrix((weights, (place, e)), shape=(uniq.size, old_rows.size))
-    return SocForm(rows, indptr.astype(np.asarray(compiled["indptr"]).dtype), T, R, out_kinds)
+    return SocForm(rows, indptr.astype(np.asarray(compiled["indptr"]).dtype), T, R,
+                   R.T.tocsr(), out_kinds)
