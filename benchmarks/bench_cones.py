@@ -54,13 +54,15 @@ def main():
         for variant in ("full", "position"):
             A, B = system_matrices(1.0, 2.0, variant)
             out = {}
-            for flag in (False, True):
-                backends.SECOND_ORDER_CONES = flag
-                out[flag] = solve_times(families.make(method, A, B, 1.0), lam, args.repeat)
+            try:
+                for flag in (False, True):
+                    backends.SECOND_ORDER_CONES = flag
+                    out[flag] = solve_times(families.make(method, A, B, 1.0), lam, args.repeat)
+            finally:
+                backends.SECOND_ORDER_CONES = True
             (tp, ip, mp), (ts, is_, ms) = out[False], out[True]
             print(f"{method:<10}{variant:<10}{tp:>8.3f}{ip:>6.0f}{ts:>8.3f}{is_:>6.0f}"
                   f"{tp / ts:>9.2f}x{np.abs(mp - ms).max():>11.1e}")
-    backends.SECOND_ORDER_CONES = True
 
 
 if __name__ == "__main__":

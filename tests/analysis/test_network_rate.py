@@ -7,6 +7,7 @@ import pytest
 
 from sdconsensus import domains, families, graphs
 from sdconsensus.analysis import bounds
+from sdconsensus.analysis import network_rate as network_rate_module
 from sdconsensus.analysis.network_rate import (
     SEARCH_ORDER,
     RateEvaluator,
@@ -33,23 +34,28 @@ def test_several_methods_take_the_best_per_mode():
     assert both.binding_method == "lifted"
 
 
-def test_the_methods_are_searched_lifted_first_in_any_configured_order():
-    """The configured order changes neither which method binds nor the rate (beyond the
-    search tolerance), only the cost: lifted first spares derived's own search."""
+def test_the_methods_are_searched_lifted_first_in_any_configured_order(monkeypatch):
+    """Either configured order runs the same searches, lifted first: derived then costs a
+    solve or two a mode.  Searched derived first, the rate is the same to the search
+    tolerance, at more solves."""
     assert set(families.VALID_METHODS) <= set(SEARCH_ORDER)
     eig = graphs.spectrum(graphs.from_spec("paper").adjacency).eigenvalues
     cert = CertificationSettings(tol=1e-4)
-    runs = {}
-    for methods in [("derived", "lifted"), ("lifted", "derived")]:
+
+    def run(methods):
         ev = RateEvaluator(eig, TAU, VARIANT, methods, cert)
-        runs[methods] = (ev(1.0, 2.0), ev.n_solves)
-    (a, solves_a), (b, solves_b) = runs.values()
-    assert a == b and solves_a == solves_b  # the same searches, whatever the order
-    alone = RateEvaluator(eig, TAU, VARIANT, ("lifted",), cert)
-    lifted = alone(1.0, 2.0)
+        return ev(1.0, 2.0), ev.n_solves
+
+    (a, solves_a), (b, solves_b) = run(("derived", "lifted")), run(("lifted", "derived"))
+    assert a == b and solves_a == solves_b
+    lifted, solves_lifted = run(("lifted",))
     assert a.alpha == lifted.alpha and a.binding_method == "lifted"
-    # derived, searched above lifted's rate at every mode, costs one or two solves each
-    assert alone.n_solves < solves_a <= alone.n_solves + 2 * len(np.unique(eig[1:]))
+    assert solves_lifted < solves_a <= solves_lifted + 2 * len(np.unique(eig[1:]))
+    monkeypatch.setattr(network_rate_module, "SEARCH_ORDER", ("derived", "lifted", "polar"))
+    derived_first, solves_d = run(("lifted", "derived"))
+    assert derived_first.binding_method == "lifted"
+    assert derived_first.alpha == pytest.approx(a.alpha, abs=1e-4)
+    assert solves_d > solves_a
 
 
 def test_the_network_bound_is_the_smallest_mode_bound():

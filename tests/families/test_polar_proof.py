@@ -177,10 +177,34 @@ def test_the_final_bisection_checks_its_answer_on_every_box():
     assert nan == -np.inf
 
 
+def _former_box_bound(bx, alpha, norms, P, fp):
+    """A box's bound as ``polar_rate`` computed it before :class:`_BoxBounds` (term by
+    term in the same order), the reference the class must reproduce to the bit."""
+    P0, P1, P2, P3 = P
+    G = np.sqrt(4 * P0 ** 2 + P1 ** 2)
+    H = np.sqrt((2 * P0) ** 2 + 2 * P1 ** 2 + (2 * P0 + P2) ** 2)
+    dH = 2 * H + np.sqrt((2 * P1) ** 2 + 2 * P2 ** 2 + (2 * P1 + P3) ** 2)
+    d0, d1, d2, xi = norms
+    hc = np.stack([bx["ha"], bx["ha"], bx["hb"], bx["hb"]])
+    mhh = np.exp(2 * alpha * bx["hb"]) * (4 * alpha ** 2 * P0 * d0 ** 2
+                                          + 4 * alpha * G * d0 * d1 + H * d1 ** 2 + G * d0 * d2)
+    E = np.exp(2 * alpha * bx["hb"])
+    direct = E * (H + G) * d0 ** 2 + P2
+    small = np.where(xi < 0.9, xi, 0.9)
+    near = E * (H * xi * (2 + xi) + dH * small / np.sqrt(1 - small ** 2)
+                + 2 * G * (1 + xi) * xi) + (E - 1) * P2
+    curv = np.where(xi < 0.9, np.minimum(direct, near), direct)
+    rem_h = (bx["hb"] - bx["ha"]) ** 2 * mhh
+    rem_t = (bx["tb"] - bx["ta"]) ** 2 * curv
+    corner = (np.exp(2 * alpha * hc) * bx["Vu"] - bx["p"]).max(axis=0)
+    return corner + (rem_h + rem_t) / 8 * (1 + 1e-12) + fp, rem_h, rem_t
+
+
 @pytest.mark.xdist_group("polar")
-def test_box_bounds_of_some_boxes_are_those_of_all(full_lam2, rng):
-    """The bounds of a subset of boxes are, to the bit, the subset of all boxes' bounds,
-    and the bound increases with α (what the pruned bisection relies on)."""
+def test_box_bounds_reproduce_the_former_formula_to_the_bit(full_lam2, rng):
+    """On boxes of the paper's slowest mode: the bounds (and remainders) of all boxes and of
+    a subset are the former formula's to the bit, and they increase with α (what the
+    pruned bisection relies on)."""
     A, Bd, res = full_lam2
     c = res.certificate
     ev = polar._Evaluator(c.coef, c.order, A, Bd)
@@ -191,15 +215,33 @@ def test_box_bounds_of_some_boxes_are_those_of_all(full_lam2, rng):
     h4, t4 = np.stack([ha, ha, hb, hb]), np.stack([ta, tb, ta, tb])
     Vu, _, p = (x.reshape(4, -1) for x in ev.point_values(h4.ravel(), t4.ravel()))
     bx = dict(ha=ha, hb=hb, ta=ta, tb=tb, Vu=Vu, p=p)
-    bounds = polar._BoxBounds(bx, polar._segment_norm_bounds(ev, ha, hb), ev.P, 1e-12)
+    norms = polar._segment_norm_bounds(ev, ha, hb)
+    bounds = polar._BoxBounds(bx, norms, ev.P, 1e-12)
     idx = np.flatnonzero(rng.random(ha.size) < 0.3)
     previous = None
     for alpha in (0.0, 0.1, 0.29, 0.3, 0.5):
         F, rem_h, rem_t = bounds.parts(alpha)
-        sub = bounds.parts(alpha, idx)
-        for whole, part in zip((F, rem_h, rem_t), sub, strict=True):
-            np.testing.assert_array_equal(whole[idx], part)
+        for mine, former in zip((F, rem_h, rem_t), _former_box_bound(bx, alpha, norms, ev.P,
+                                                                     1e-12), strict=True):
+            np.testing.assert_array_equal(mine, former)
+        np.testing.assert_array_equal(bounds(alpha, idx), F[idx])
         assert (rem_h > 0).all() and (rem_t > 0).all()
         if previous is not None:
             assert (previous <= F).all()
         previous = F
+
+
+@pytest.mark.xdist_group("polar")
+def test_polar_rate_is_the_plain_bisections(full_lam2, monkeypatch):
+    """The whole verification with the pruned bisection gives the rates and box counts of
+    the plain one: with and without h_min, at two tolerances, and when the node budget
+    ends the subdivision."""
+    A, Bd, res = full_lam2
+    c = res.certificate
+    cases = [dict(tol=1e-3), dict(tol=1e-4), dict(tol=1e-3, h_min=0.3),
+             dict(tol=1e-3, max_nodes=3000)]
+    pruned = [polar.polar_rate(c.coef, c.order, A, Bd, 1.0, **kw) for kw in cases]
+    monkeypatch.setattr(polar, "_largest_holding", _plain_bisection)
+    plain = [polar.polar_rate(c.coef, c.order, A, Bd, 1.0, **kw) for kw in cases]
+    assert pruned == plain
+    assert pruned[0][0] > 0.29 and 0 < pruned[3][0] < pruned[0][0]

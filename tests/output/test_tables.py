@@ -23,6 +23,21 @@ def test_check_detects_drift_and_missing_rows(paper_tables):
     assert not tables.check_expected(got, flipped, 5e-4)[0]
 
 
+def test_a_row_may_carry_its_own_tolerance():
+    """An expected row with an ``atol`` value is judged by it, every other row by the
+    table's tolerance (an empty ``atol`` is no tolerance of its own)."""
+    key = dict(graph="paper", kp=1.0, kd=2.0, tau_bar=1.0, h_min=0.0, variant="full",
+               valid=True, consistent=True, upper_bound=1.0)
+    got = pd.DataFrame([dict(key, method="lifted", alpha=0.9915),
+                        dict(key, method="derived", alpha=0.4995)])
+    for drift, tol, ok in [(1e-3, 2e-3, True), (3e-3, 2e-3, False), (1e-3, float("nan"), False)]:
+        exp = got.assign(alpha=got["alpha"] + drift, atol=[tol, float("nan")])
+        exp.loc[1, "alpha"] = got.loc[1, "alpha"]  # the other row exact
+        good, lines = tables.check_expected(got, exp, 5e-4)
+        assert good is ok, lines
+        assert lines[1].startswith("ok")
+
+
 def test_protocol_comparison_table():
     certs = pd.DataFrame([
         dict(graph="paper", kp=1.0, kd=2.0, tau_bar=1.0, h_min=0.0, variant=v, method=m,

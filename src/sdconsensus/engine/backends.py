@@ -26,7 +26,7 @@ import warnings
 import numpy as np
 
 from sdconsensus.engine.layout import svec_index
-from sdconsensus.engine.soc_form import soc_form
+from sdconsensus.engine.soc_form import SOC3, soc_form
 
 log = logging.getLogger(__name__)
 
@@ -179,6 +179,7 @@ def solve_clarabel(program, points, equilibrate, solvers):
     c = program.compiled(len(points))
     vals, b = program.data(points)
     if SECOND_ORDER_CONES and "soc" not in c:
+        # kept with the compiled pattern it is derived from (None: no 2 × 2 block)
         c["soc"] = soc_form(c)
     soc = c.get("soc") if SECOND_ORDER_CONES else None
     pattern, kinds = ((c["rows"], c["indptr"]), c["kinds"]) if soc is None else (
@@ -248,7 +249,7 @@ def solve_dense_lp(program, points):
 def _merge_cones(kinds):
     """Clarabel cones for rows of the given kinds.
 
-    A kind ``k ≥ 2`` is a ``k × k`` PSD block, ``−3`` a second-order cone of dimension 3
+    A kind ``k ≥ 2`` is a ``k × k`` PSD block, ``SOC3`` a second-order cone of dimension 3
     (a 2 × 2 block in :func:`~sdconsensus.engine.soc_form.soc_form`'s form), ``1`` one
     nonnegative row, ``0`` one equality row; runs of 1s and of 0s are merged into one cone.
     """
@@ -266,7 +267,7 @@ def _merge_cones(kinds):
             out.append(clarabel.ZeroConeT(n))
         elif k == 1:
             out.append(clarabel.NonnegativeConeT(n))
-        elif k == -3:
+        elif k == SOC3:
             out.extend([clarabel.SecondOrderConeT(3)] * n)
         else:
             out.extend([clarabel.PSDTriangleConeT(k)] * n)

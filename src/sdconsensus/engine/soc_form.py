@@ -10,8 +10,9 @@ second-order cone of dimension 3, with
 A second-order cone costs Clarabel a few vector operations per iteration where a PSD
 cone costs an eigendecomposition and a Cholesky factorisation: on the lifted family's
 programmes (38 blocks of 2 × 2 at the paper's example) a solve took 0.43–0.53 ms instead
-of 1.56–1.88 ms, in as many iterations, and the derived LMI's 10 % less; the optimal
-margins agreed to 1e-8 (``benchmarks/bench_cones.py``).
+of 1.56–1.88 ms, in as many iterations or one fewer, and the derived LMI's 10 % less; the
+optimal margins agreed to 1.3e-8 (``benchmarks/bench_cones.py``).  The scale of ``M`` is
+immaterial to the cone; Clarabel's equilibration rescales the rows anyway.
 
 The map acts on the rows of ``A`` and ``b`` (``A' = R A``, ``b' = R b``, ``R`` block
 diagonal: ``M`` on each 2 × 2 block, the identity elsewhere), so Clarabel's duals ``z'``
@@ -28,6 +29,9 @@ import numpy as np
 
 #: the rows of a 2 × 2 block's triangular vector ``(a, √2 b, c)`` in the cone's form
 M = np.array([[1.0, 0.0, 1.0], [1.0, 0.0, -1.0], [0.0, np.sqrt(2.0), 0.0]])
+#: the cone kind of a 2 × 2 block in this form (the programme's kinds: ``k ≥ 2`` a
+#: ``k × k`` PSD block, 1 a nonnegative row, 0 an equality row)
+SOC3 = -3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,8 +47,8 @@ class SocForm:
     R, RT : scipy.sparse.csr_matrix, shape (m, m)
         The row map (``b' = R b``) and its transpose (duals ``z = Rᵀ z'``).
     kinds : list of int
-        The cone of each row block: as the programme's, with ``−3`` for a second-order
-        cone of dimension 3 in place of each 2 × 2 PSD block.
+        The cone of each row block: as the programme's, with :data:`SOC3` (a
+        second-order cone of dimension 3) in place of each 2 × 2 PSD block.
     """
 
     rows: np.ndarray
@@ -56,8 +60,19 @@ class SocForm:
 
 
 def soc_form(compiled) -> SocForm | None:
-    """The second-order-cone form of ``compiled`` (:meth:`AffineConicProgram.compiled`),
-    or ``None`` if it has no 2 × 2 PSD block."""
+    """The second-order-cone form of a compiled programme.
+
+    Parameters
+    ----------
+    compiled : dict
+        :meth:`~sdconsensus.engine.program.AffineConicProgram.compiled`: the CSC pattern
+        (``rows``, ``indptr``, ``shape``) of ``A`` and the cone ``kinds`` of its rows.
+
+    Returns
+    -------
+    SocForm or None
+        ``None`` if the programme has no 2 × 2 PSD block.
+    """
     from scipy import sparse
 
     kinds = np.asarray(compiled["kinds"])
@@ -77,7 +92,7 @@ def soc_form(compiled) -> SocForm | None:
     rk = np.concatenate([alone, (first[:, None] + mj).ravel()])
     rw = np.concatenate([np.ones(alone.size), np.tile(M[mi, mj], first.size)])
     R = sparse.csr_matrix((rw, (ri, rk)), shape=(m, m))
-    out_kinds = np.where(pairs, -3, kinds).tolist()
+    out_kinds = np.where(pairs, SOC3, kinds).tolist()
     # the old entries in CSC order: (row k, column j), value index e
     old_rows = np.asarray(compiled["rows"])
     old_cols = np.repeat(np.arange(len(compiled["indptr"]) - 1), np.diff(compiled["indptr"]))

@@ -446,14 +446,33 @@ class _BoxBounds:
 
 
 def _largest_holding(bound_at, least, top):
-    """The largest α (to 1e-12 of itself) at which every finished box's bound
-    (``bound_at``, a :class:`_BoxBounds`) is ≤ 0, searched from the lowest goal a box
-    passed (``least``) up to ``top``; ``−inf`` if none holds even at 0.
+    """The largest α at which every finished box's bound is ≤ 0, by bisection.
 
-    A bisection.  A box whose bound holds at the bracket's top holds below it (the bound
-    increases with α), so only the boxes failing there are evaluated at the next point.
-    The answer is then checked on every box, and the bisection repeated on all of them
-    if that check fails: the result never rests on the monotonicity of rounded values.
+    Parameters
+    ----------
+    bound_at : _BoxBounds
+        The finished boxes' bounds.
+    least : float
+        The lowest goal a box passed (1/s): the bracket's bottom.  Where some box fails
+        there (boxes finished only by the node budget) the bracket is ``[0, least]``
+        instead, and nothing is proved if a box fails at 0.
+    top : float
+        The bracket's top (1/s).
+
+    Returns
+    -------
+    float
+        The rate (1/s) at which every box's bound was found ≤ 0, to the bisection's
+        resolution (24 halvings of the bracket, 40 from 0; it stops below ``1e-12·max(1,
+        top)``), or ``−inf``.
+
+    A box whose bound holds at the bracket's top holds below it (the bound increases with
+    α), so only the boxes failing there are evaluated at the next point.  The answer is
+    then checked on every box, and the bisection repeated on all of them if that check
+    fails: the result is the plain bisection's wherever the rounded bounds keep the
+    monotonicity of the exact ones (every case seen), and a rate every box holds at in
+    any case.  Soundness does not rest on this check: every box is shown ≤ 0 at some
+    α at or above the answer, and the exact ``F`` increases with α.
     """
     def holds(a):
         return bound_at(a).max() <= 0

@@ -184,8 +184,9 @@ def check_expected(got: pd.DataFrame, exp: pd.DataFrame, atol, key=KEY):
     """Compare a result table with stored expectations.
 
     Every expected row (matched on ``key``) must be present; ``alpha`` and
-    ``upper_bound`` must agree within ``atol`` (both empty counts as agreement) and
-    ``valid`` and ``consistent`` exactly.
+    ``upper_bound`` must agree within ``atol`` (both empty counts as agreement), or within
+    the row's own ``atol`` where the expectations have that column and the row a value
+    there, and ``valid`` and ``consistent`` exactly.
 
     Returns
     -------
@@ -201,11 +202,15 @@ def check_expected(got: pd.DataFrame, exp: pd.DataFrame, atol, key=KEY):
             lines.append(f"MISSING {name}")
             continue
         bad = []
+        # a row's own tolerance: a certificate whose margin sits at the solver's threshold
+        # (the λ = 0 modes, certified near 0.99 where t* is about 1e-7) moves with the
+        # solver's rounding by more than the table's tolerance
+        tol = atol if pd.isna(d.get("atol", math.nan)) else float(d["atol"])
         for col in ("alpha", "upper_bound"):
             a, b = d[f"{col}_expected"], d[col]
             if pd.isna(a) and pd.isna(b):
                 continue
-            if pd.isna(a) or pd.isna(b) or abs(a - b) > atol:
+            if pd.isna(a) or pd.isna(b) or abs(a - b) > tol:
                 bad.append(f"{col} {b} (expected {a})")
         for col in ("valid", "consistent"):
             a, b = d[f"{col}_expected"], d[col]
