@@ -16,7 +16,10 @@ def test_check_passes_on_the_expectations_and_names_a_drift(root, tmp_path):
                      report=str(report), atol=5e-4)
     n = len(pd.read_csv(certs)) + len(pd.read_csv(modes))
     lines = report.read_text().splitlines()
-    assert lines[-1] == f"all {n} expected rows reproduced within atol=0.0005"
+    own = int(pd.read_csv(modes)["atol"].notna().sum())
+    assert own == 2  # the λ = 0 lifted rows (tests/expected/paper_modes.csv)
+    assert lines[-1] == (f"all {n} expected rows reproduced within atol=0.0005 ({own} of them "
+                         "within their own atol)")
     assert sum(line.split(": ", 1)[1].startswith("ok ") for line in lines[:-1]) == n
     drifted = pd.read_csv(certs)
     drifted.loc[3, "upper_bound"] += 1e-3

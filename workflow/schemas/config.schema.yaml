@@ -583,7 +583,10 @@ properties:
         type: string
         default: tests/expected/paper_modes.csv
       atol:
-        description: Absolute tolerance of the check on alpha and upper_bound (1/s).
+        description: Absolute tolerance of the check on alpha and upper_bound (1/s); an expected
+          row with a value in its atol column is judged by that instead (in the default
+          expectations the two lambda = 0 lifted rows, certified where the solver's margin
+          meets its threshold, 0.002).
         type: number
         x-domain: check_atol
         default: 5.0e-4
