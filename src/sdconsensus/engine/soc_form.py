@@ -66,7 +66,8 @@ def soc_form(compiled) -> SocForm | None:
     ----------
     compiled : dict
         :meth:`~sdconsensus.engine.program.AffineConicProgram.compiled`: the CSC pattern
-        (``rows``, ``indptr``, ``shape``) of ``A`` and the cone ``kinds`` of its rows.
+        (``rows``, ``cols``, ``indptr``, ``shape``) of ``A`` and the cone ``kinds`` of its
+        rows.
 
     Returns
     -------
@@ -93,15 +94,15 @@ def soc_form(compiled) -> SocForm | None:
     rw = np.concatenate([np.ones(alone.size), np.tile(M[mi, mj], first.size)])
     R = sparse.csr_matrix((rw, (ri, rk)), shape=(m, m))
     out_kinds = np.where(pairs, SOC3, kinds).tolist()
-    # the old entries in CSC order: (row k, column j), value index e
-    old_rows = np.asarray(compiled["rows"])
-    old_cols = np.repeat(np.arange(len(compiled["indptr"]) - 1), np.diff(compiled["indptr"]))
+    # the old entries in CSC order: (row k, column j), value index e; each goes to the
+    # rows i with R[i, k] ≠ 0 (column k of R), weighted by R[i, k]
+    old_rows, old_cols = np.asarray(compiled["rows"]), np.asarray(compiled["cols"])
     Rc = R.tocsc()
     counts = np.diff(Rc.indptr)[old_rows]
     e = np.repeat(np.arange(old_rows.size), counts)
-    starts = np.repeat(Rc.indptr[old_rows], counts)
-    within = np.arange(e.size) - np.repeat(np.cumsum(counts) - counts, counts)
-    new_rows, weights = Rc.indices[starts + within], Rc.data[starts + within]
+    at = np.repeat(Rc.indptr[old_rows], counts)
+    at += np.arange(e.size) - np.repeat(np.cumsum(counts) - counts, counts)
+    new_rows, weights = Rc.indices[at], Rc.data[at]
     new_cols = old_cols[e]
     # the new pattern in CSC order, and each contribution's place in it
     key = new_cols.astype(np.int64) * m + new_rows
