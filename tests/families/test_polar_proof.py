@@ -1,12 +1,14 @@
 """The polar certificate V(y) = |y|² p(θ) proved without a solver
 (sdconsensus.families.polar_proof): the trigonometric basis and its coefficient bounds, the
 quadratic form of order one, the verification refusing what does not hold, and the interval
-enclosures it keeps per mode (the enclosures themselves: test_enclosures.py).
+enclosures it keeps per mode (the enclosures themselves: test_enclosures.py), and its boxes'
+bounds and final bisection (sdconsensus.families.polar_boxes).
 ``full_lam2`` (tests/conftest.py) is the polar certificate of the paper's slowest mode."""
 import numpy as np
 import pytest
 from helpers import worst_log_ratio as _worst_log_ratio
 
+from sdconsensus.families import polar_boxes
 from sdconsensus.families import polar_proof as polar
 from sdconsensus.graphs import from_spec, spectrum
 from sdconsensus.modes import interval_map
@@ -153,7 +155,7 @@ def test_the_final_bisection_evaluates_only_failing_boxes(rng):
 
     for least, top in [(0.29, 0.2995), (0.29, 0.32), (0.2995, 0.32), (0.31, 0.32)]:
         pruned, plain = _Bounds(f, n), _Bounds(f, n)
-        got = polar._largest_holding(pruned, least, top)
+        got = polar_boxes.largest_holding(pruned, least, top)
         assert got == _plain_bisection(plain, least, top)
         assert got == -np.inf or f(got).max() <= 0
         if least < roots.min() < top:
@@ -170,15 +172,15 @@ def test_the_final_bisection_checks_its_answer_on_every_box():
         window = 1.0 if 0.30 < a < 0.36 else -1.0
         return np.array([a - 0.35, window])
 
-    got = polar._largest_holding(_Bounds(f, 2), 0.2, 0.4)
+    got = polar_boxes.largest_holding(_Bounds(f, 2), 0.2, 0.4)
     assert got == _plain_bisection(_Bounds(f, 2), 0.2, 0.4)
     assert f(got).max() <= 0 and got <= 0.30
-    nan = polar._largest_holding(_Bounds(lambda a: np.array([a - 0.35, np.nan]), 2), 0.2, 0.4)
+    nan = polar_boxes.largest_holding(_Bounds(lambda a: np.array([a - 0.35, np.nan]), 2), 0.2, 0.4)
     assert nan == -np.inf
 
 
 def _former_box_bound(bx, alpha, norms, P, fp):
-    """A box's bound as ``polar_rate`` computed it before :class:`_BoxBounds` (term by
+    """A box's bound as ``polar_rate`` computed it before :class:`BoxBounds` (term by
     term in the same order), the reference the class must reproduce to the bit."""
     P0, P1, P2, P3 = P
     G = np.sqrt(4 * P0 ** 2 + P1 ** 2)
@@ -216,7 +218,7 @@ def test_box_bounds_reproduce_the_former_formula_to_the_bit(full_lam2, rng):
     Vu, _, p = (x.reshape(4, -1) for x in ev.point_values(h4.ravel(), t4.ravel()))
     bx = dict(ha=ha, hb=hb, ta=ta, tb=tb, Vu=Vu, p=p)
     norms = polar._segment_norm_bounds(ev, ha, hb)
-    bounds = polar._BoxBounds(bx, norms, ev.P, 1e-12)
+    bounds = polar_boxes.BoxBounds(bx, norms, ev.P, 1e-12)
     idx = np.flatnonzero(rng.random(ha.size) < 0.3)
     previous = None
     for alpha in (0.0, 0.1, 0.29, 0.3, 0.5):
@@ -241,7 +243,7 @@ def test_polar_rate_is_the_plain_bisections(full_lam2, monkeypatch):
     cases = [dict(tol=1e-3), dict(tol=1e-4), dict(tol=1e-3, h_min=0.3),
              dict(tol=1e-3, max_nodes=3000)]
     pruned = [polar.polar_rate(c.coef, c.order, A, Bd, 1.0, **kw) for kw in cases]
-    monkeypatch.setattr(polar, "_largest_holding", _plain_bisection)
+    monkeypatch.setattr(polar, "largest_holding", _plain_bisection)
     plain = [polar.polar_rate(c.coef, c.order, A, Bd, 1.0, **kw) for kw in cases]
     assert pruned == plain
     assert pruned[0][0] > 0.29 and 0 < pruned[3][0] < pruned[0][0]
