@@ -123,6 +123,11 @@ def test_recheck_refuses_what_does_not_hold(path_certificate):
 
 
 def test_settings_and_errors():
+    # the engine's options, without iterative refinement, at tolerances of 1e-9
+    assert clocked.SOLVER_OPTIONS["iterative_refinement_enable"] is False
+    assert clocked.SOLVER_OPTIONS["direct_solve_method"] == "faer"
+    assert {clocked.SOLVER_OPTIONS[k] for k in ("tol_gap_abs", "tol_gap_rel", "tol_feas")} \
+        == {1e-9}
     with pytest.raises(ValueError, match="degree"):
         clocked.ClockedLKF(PATH3, KP, KD, "full", 1.0, 0.2, degree=3)
     from sdconsensus.domains import DomainError

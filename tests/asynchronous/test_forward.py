@@ -187,6 +187,8 @@ def test_paper_certificate(async_paper_certificate):
     res = async_paper_certificate
     cert = res.certificate
     fam = asy.ForwardLKF(PAPER, KP, KD, "position", 1.0)
+    # a large programme: Clarabel without iterative refinement (engine.backends)
+    assert fam.program.options == {"iterative_refinement_enable": False}
     # 0.1730 at tol 1e-4 (docs/asynchronous.md §3a); the sawtooth functional proves 0.1671
     assert 0.1720 <= res.alpha == cert.alpha <= 0.17453
     assert res.alpha >= 0.99 * 0.174527 - 1e-3  # the slowest schedule found, less the tol

@@ -25,6 +25,34 @@ def test_non_affine_blocks_are_refused():
         _toy(lambda V, p: [V["P"], -(A.T @ V["P"] + V["P"] @ A) - p[0] ** 2 * V["P"]])
 
 
+def test_a_programmes_own_clarabel_options_reach_its_solver():
+    """``options`` are set on the programme's Clarabel solver after the engine's own: one
+    interior-point iteration cannot solve what the defaults solve; other programmes keep
+    the defaults (the tiny families carry no options of their own)."""
+    A = np.array([[0.0, 1.0], [-1.0, -1.0]])
+
+    def blocks(V, p):
+        return [V["P"], -(A.T @ V["P"] + V["P"] @ A) - 2.0 * p[0] * V["P"]]
+
+    lay = engine.Layout([("P", "sym", 2)])
+    norm = lambda V: np.trace(V["P"], axis1=-2, axis2=-1)  # noqa: E731
+    plain = engine.AffineConicProgram(lay, blocks, 1, norm, fallback=())
+    capped = engine.AffineConicProgram(lay, blocks, 1, norm, fallback=(),
+                                       options={"max_iter": 1})
+    assert plain.options == {} and capped.options == {"max_iter": 1}
+    ok = plain.solve([[0.1]])
+    assert ok.status == "optimal" and ok.t > 0
+    cut = capped.solve([[0.1]])
+    assert cut.status != "optimal" and cut.x is None and cut.t is None
+    # the defaults untouched: a new programme's first solve is the first one's, to the bit
+    again = engine.AffineConicProgram(lay, blocks, 1, norm, fallback=()).solve([[0.1]])
+    assert again.t == ok.t
+    lifted = families.make("lifted", *system_matrices(1.0, 2.0, "full"), 1.0).program
+    assert lifted.options == {}
+    assert "iterative_refinement_enable" not in engine.CLARABEL_OPTIONS
+    assert engine.LARGE_PROGRAMME_OPTIONS == {"iterative_refinement_enable": False}
+
+
 def _weighted(V, p):
     """Three blocks, the last two weighted by their own parameter (p[1], p[2]), one of
     them also by the shared p[0]."""

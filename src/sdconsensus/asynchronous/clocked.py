@@ -51,19 +51,22 @@ from sdconsensus.asynchronous.clocked_check import (  # noqa: F401 (re-exported)
 from sdconsensus.engine import (
     CLARABEL_OPTIONS,
     DEFAULT_MARGIN,
+    LARGE_PROGRAMME_OPTIONS,
     ModeCertificate,
     Test,
     max_alpha,
     search_from_guess,
 )
 
-#: Clarabel's options here: the engine's, with gap and feasibility tolerances of 1e-9.
-#: The margins of this programme are small (the clock terms are of order h_min²) and at
-#: Clarabel's default 1e-8 its margin came out 20 times too small (1.5e-7 against 2.9e-6
-#: at h_min = 0.05, α = 0.0225 on the paper's example), below the 1e-7 that counts: that
-#: search took 8 solves to reach 90 % of the slowest schedule, with 1e-9 two or three to
-#: reach 94–96 %
-SOLVER_OPTIONS = dict(CLARABEL_OPTIONS, tol_gap_abs=1e-9, tol_gap_rel=1e-9, tol_feas=1e-9)
+#: Clarabel's options here: the engine's and its large programmes' (no iterative
+#: refinement, :data:`~sdconsensus.engine.backends.LARGE_PROGRAMME_OPTIONS`), with gap and
+#: feasibility tolerances of 1e-9.  The margins of this programme are small (the clock
+#: terms are of order h_min²); at the four ``h_min`` of the default configuration the
+#: search certified 0.02222, 0.04410, 0.07959 and 0.15141 1/s with 1e-9, and 0.02222,
+#: 0.04376, 0.07901 and 0.15136 with Clarabel's default 1e-8 (with the refinement, 1e-8
+#: certified 0.02041 at h_min = 0.05 where 1e-9 certified 0.02233)
+SOLVER_OPTIONS = dict(CLARABEL_OPTIONS, **LARGE_PROGRAMME_OPTIONS, tol_gap_abs=1e-9,
+                      tol_gap_rel=1e-9, tol_feas=1e-9)
 #: polynomial degrees of the clock dependence the search accepts
 DEGREES = (2, 4, 6)
 #: the search's bracket starts at this fraction of its cap (the slowest schedule's rate;

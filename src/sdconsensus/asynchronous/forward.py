@@ -41,6 +41,7 @@ from sdconsensus.asynchronous.functional import (
 from sdconsensus.engine import (
     DEFAULT_FALLBACK,
     DEFAULT_MARGIN,
+    LARGE_PROGRAMME_OPTIONS,
     AffineConicProgram,
     Layout,
     ModeCertificate,
@@ -382,7 +383,8 @@ class ForwardLKF:
             return s
 
         self.program = AffineConicProgram(self.layout, blocks, len(PARAMETERS), normalisation,
-                                          backend=backend, fallback=fallback)
+                                          backend=backend, fallback=fallback,
+                                          options=LARGE_PROGRAMME_OPTIONS)
 
     def unpack(self, x):
         """``(P, S, R, X, Y, H)`` from a solution vector (``H`` None for ``corners``)."""

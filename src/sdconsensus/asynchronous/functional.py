@@ -26,6 +26,7 @@ from sdconsensus.asynchronous.simulator import broadcast_vector
 from sdconsensus.engine import (
     DEFAULT_FALLBACK,
     DEFAULT_MARGIN,
+    LARGE_PROGRAMME_OPTIONS,
     AffineConicProgram,
     Layout,
     ModeCertificate,
@@ -379,7 +380,8 @@ class AsyncLKF:
             return s
 
         self.program = AffineConicProgram(self.layout, blocks, 4, normalisation,
-                                          backend=backend, fallback=fallback)
+                                          backend=backend, fallback=fallback,
+                                          options=LARGE_PROGRAMME_OPTIONS)
 
     # -- one test ---------------------------------------------------------------------
     def unpack(self, x):

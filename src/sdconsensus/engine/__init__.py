@@ -20,6 +20,7 @@ from sdconsensus.engine.backends import (
     CLARABEL_OPTIONS,
     DEFAULT_FALLBACK,
     FALLBACK_OPTIONS,
+    LARGE_PROGRAMME_OPTIONS,
     Solution,
     quiet_stdout,
 )
@@ -40,6 +41,7 @@ __all__ = [
     "DEFAULT_FALLBACK",
     "DEFAULT_MARGIN",
     "FALLBACK_OPTIONS",
+    "LARGE_PROGRAMME_OPTIONS",
     "TOL_SPACINGS",
     "AffineConicProgram",
     "Batch",

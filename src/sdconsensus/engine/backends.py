@@ -37,6 +37,18 @@ DEFAULT_FALLBACK = ("clarabel-noeq", "SCS")
 #: on two cores, where the pipeline already runs one job per core; QDLDL as long on the
 #: clock-dependent one and 4 times as long on the forward-weighted one
 CLARABEL_OPTIONS = {"direct_solve_method": "faer", "max_threads": 1}
+#: Clarabel's options added for the large programmes (the asynchronous
+#: certificates: thousands of variables, margins of 1e-7 to 1e-5): no iterative
+#: refinement of the linear solves.  On the clock-dependent certificate of the paper's
+#: example it took 40 % of a solve (a refinement of up to ten steps in each of the
+#: interior-point method's solves; three or four iterations more without it), and at the
+#: four ``h_min`` of the default configuration the same 14 solves certified 0.02222,
+#: 0.04410, 0.07959 and 0.15141 1/s in 26 s against 0.02233, 0.04405, 0.07921 and 0.15141
+#: in 43 s; the forward-weighted one 0.1729482 in 4 solves either way, 11 s against
+#: 15 s.  Every certificate is re-checked without the solver, so this moves what the
+#: search finds, never what counts.  The tiny programmes keep the refinement: without
+#: it the pipeline's certificates moved (within their tolerances) for no measured gain.
+LARGE_PROGRAMME_OPTIONS = {"iterative_refinement_enable": False}
 #: Clarabel gets each 2 × 2 PSD block as the second-order cone it is
 #: (:mod:`sdconsensus.engine.soc_form`): the same problem, the lifted family's solved
 #: about 3.5 times as fast
@@ -194,7 +206,7 @@ def solve_clarabel(program, points, equilibrate, solvers):
         st.presolve_enable = False
         st.input_sparse_dropzeros = False
         st.chordal_decomposition_enable = False
-        for option, value in CLARABEL_OPTIONS.items():
+        for option, value in {**CLARABEL_OPTIONS, **program.options}.items():
             setattr(st, option, value)
         st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = program.tol
         st.equilibrate_enable = equilibrate

@@ -63,11 +63,14 @@ class AffineConicProgram:
         equilibration) or a cvxpy solver name such as ``"SCS"``.
     tol : float
         Clarabel's feasibility and gap tolerances.
+    options : dict, optional
+        Clarabel's settings beyond :data:`~sdconsensus.engine.backends.CLARABEL_OPTIONS`
+        and ``tol`` (for example :data:`~sdconsensus.engine.backends.LARGE_PROGRAMME_OPTIONS`).
     """
 
     def __init__(self, layout, blocks=None, n_params=0, normalisation=None, scales=None,
                  backend="clarabel", solver="CLARABEL", fallback=DEFAULT_FALLBACK, tol=1e-7,
-                 affine=None, exclusive=()):
+                 affine=None, exclusive=(), options=None):
         if backend not in CertificationSettings.BACKENDS:
             raise ValueError(f"backend must be 'clarabel' or 'cvxpy', got {backend!r}")
         self.layout = layout
@@ -76,6 +79,7 @@ class AffineConicProgram:
         self.solver = solver
         self.fallback = tuple(fallback or ())
         self.tol = tol
+        self.options = dict(options or {})
         nvar = self.nvar = layout.size
         basis = layout.unpack(np.vstack([np.zeros(nvar), np.eye(nvar)]))
         self.blocks = (affine if affine is not None
