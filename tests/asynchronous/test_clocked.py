@@ -122,6 +122,25 @@ def test_recheck_refuses_what_does_not_hold(path_certificate):
     assert clocked.check_clocked_certificate(em, dataclasses.replace(cert, h_min=0.05)) < 0
 
 
+def test_each_solve_gets_the_programmes_solver_options(path_certificate, monkeypatch):
+    """ClockedLKF.test hands cvxpy SOLVER_OPTIONS (a solver error is "failed", not
+    certified)."""
+    import cvxpy as cp
+
+    lkf = path_certificate[0]
+    seen = {}
+
+    def fake_solve(**kw):
+        seen.update(kw)
+        raise cp.error.SolverError("stop here")
+
+    monkeypatch.setattr(lkf.problem, "solve", fake_solve)
+    r = lkf.test(0.01)
+    assert r.certificate is None and r.failed
+    assert seen["solver"] == "CLARABEL" and seen["iterative_refinement_enable"] is False
+    assert seen["tol_feas"] == 1e-9 and seen["warm_start"] is False
+
+
 def test_settings_and_errors():
     # the engine's options, without iterative refinement, at tolerances of 1e-9
     assert clocked.SOLVER_OPTIONS["iterative_refinement_enable"] is False

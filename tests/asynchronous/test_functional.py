@@ -37,6 +37,15 @@ def test_certificate_small_graph_both_relaxations():
     assert 0.15 < sep.alpha <= min(ub["rate"], sync["rate"])
 
 
+def test_the_programme_runs_clarabel_without_iterative_refinement():
+    """A large programme: Clarabel without iterative refinement (engine.backends), with
+    either relaxation."""
+    adj = graphs.from_spec("path:3").adjacency
+    for relaxation in ("separable", "vertices"):
+        lkf = asy.AsyncLKF(adj, KP, KD, "position", 1.0, relaxation=relaxation)
+        assert dict(lkf.program.options) == {"iterative_refinement_enable": False}
+
+
 def test_full_variant_is_never_certified():
     """The consensus velocity w = C(1 ⊗ e₂) makes wᵀΩw ≥ 0 at the vertex τ = 0."""
     adj = graphs.from_spec("path:3").adjacency

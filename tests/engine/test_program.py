@@ -49,6 +49,11 @@ def test_a_programmes_own_clarabel_options_reach_its_solver():
     assert again.t == ok.t
     lifted = families.make("lifted", *system_matrices(1.0, 2.0, "full"), 1.0).program
     assert lifted.options == {}
+    # fixed once built (a kept solver would not see a change), and only Clarabel's names
+    with pytest.raises(TypeError):
+        capped.options["max_iter"] = 50
+    with pytest.raises(ValueError, match="'max_iters': no Clarabel setting"):
+        engine.AffineConicProgram(lay, blocks, 1, norm, options={"max_iters": 1})
     assert "iterative_refinement_enable" not in engine.CLARABEL_OPTIONS
     assert engine.LARGE_PROGRAMME_OPTIONS == {"iterative_refinement_enable": False}
 

@@ -61,10 +61,11 @@ from sdconsensus.engine import (
 #: Clarabel's options here: the engine's and its large programmes' (no iterative
 #: refinement, :data:`~sdconsensus.engine.backends.LARGE_PROGRAMME_OPTIONS`), with gap and
 #: feasibility tolerances of 1e-9.  The margins of this programme are small (the clock
-#: terms are of order h_min²); at the four ``h_min`` of the default configuration the
-#: search certified 0.02222, 0.04410, 0.07959 and 0.15141 1/s with 1e-9, and 0.02222,
-#: 0.04376, 0.07901 and 0.15136 with Clarabel's default 1e-8 (with the refinement, 1e-8
-#: certified 0.02041 at h_min = 0.05 where 1e-9 certified 0.02233)
+#: terms are of order h_min²) and a looser tolerance lowers them where they decide: at
+#: the four ``h_min`` of the default configuration the search certified 0.02222, 0.04410,
+#: 0.07959 and 0.15141 1/s with 1e-9, and 0.02222, 0.04376, 0.07901 and 0.15136 with
+#: Clarabel's default 1e-8, in the same time (25.8 s against 25.3 s); with the
+#: refinement, 1e-8 certified 0.02041 at h_min = 0.05 where 1e-9 certified 0.02233
 SOLVER_OPTIONS = dict(CLARABEL_OPTIONS, **LARGE_PROGRAMME_OPTIONS, tol_gap_abs=1e-9,
                       tol_gap_rel=1e-9, tol_feas=1e-9)
 #: polynomial degrees of the clock dependence the search accepts

@@ -37,17 +37,18 @@ DEFAULT_FALLBACK = ("clarabel-noeq", "SCS")
 #: on two cores, where the pipeline already runs one job per core; QDLDL as long on the
 #: clock-dependent one and 4 times as long on the forward-weighted one
 CLARABEL_OPTIONS = {"direct_solve_method": "faer", "max_threads": 1}
-#: Clarabel's options added for the large programmes (the asynchronous
-#: certificates: thousands of variables, margins of 1e-7 to 1e-5): no iterative
-#: refinement of the linear solves.  On the clock-dependent certificate of the paper's
-#: example it took 40 % of a solve (a refinement of up to ten steps in each of the
-#: interior-point method's solves; three or four iterations more without it), and at the
-#: four ``h_min`` of the default configuration the same 14 solves certified 0.02222,
-#: 0.04410, 0.07959 and 0.15141 1/s in 26 s against 0.02233, 0.04405, 0.07921 and 0.15141
-#: in 43 s; the forward-weighted one 0.1729482 in 4 solves either way, 11 s against
-#: 15 s.  Every certificate is re-checked without the solver, so this moves what the
-#: search finds, never what counts.  The tiny programmes keep the refinement: without
-#: it the pipeline's certificates moved (within their tolerances) for no measured gain.
+#: Clarabel's options added for the large programmes (the asynchronous certificates:
+#: thousands of variables, margins of 1e-7 to 1e-5): no iterative refinement of the linear
+#: solves.  On the clock-dependent certificate of the paper's example it took 40 % of a
+#: solve (a refinement of up to ten steps in each of the interior-point method's solves;
+#: three or four iterations more without it), and at the four ``h_min`` of the default
+#: configuration the same 14 solves certified 0.02222, 0.04410, 0.07959 and 0.15141 1/s in
+#: 26 s against 0.02233, 0.04405, 0.07921 and 0.15141 in 43 s (run alone); the
+#: forward-weighted one 0.1729482 in 4 solves either way, 11 s against 15 s.  The fallback
+#: "clarabel-noeq" runs without it too.  Every certificate is re-checked without the
+#: solver, so this moves what the search finds, never what counts.  The tiny programmes
+#: keep the refinement: without it the pipeline's certificates moved (within their
+#: tolerances) for no measured gain.
 LARGE_PROGRAMME_OPTIONS = {"iterative_refinement_enable": False}
 #: Clarabel gets each 2 × 2 PSD block as the second-order cone it is
 #: (:mod:`sdconsensus.engine.soc_form`): the same problem, the lifted family's solved
@@ -164,6 +165,29 @@ def solve_along(chain, attempt):
 
 
 # -- Clarabel -----------------------------------------------------------------------
+def clarabel_options(options):
+    """``options`` (a mapping of Clarabel setting names to values, or None) as a read-only
+    mapping, each name checked against ``clarabel.DefaultSettings``: a misspelt one would
+    otherwise fail every solve at its first use and hand each one to the fallback.
+
+    Raises
+    ------
+    ValueError
+        For a name that is no Clarabel setting.
+    """
+    import types
+
+    out = dict(options or {})
+    if out:
+        import clarabel
+
+        known = clarabel.DefaultSettings()
+        unknown = sorted(k for k in out if not hasattr(known, k))
+        if unknown:
+            raise ValueError(f"options: {', '.join(map(repr, unknown))}: no Clarabel setting")
+    return types.MappingProxyType(out)
+
+
 def solve_clarabel(program, points, equilibrate, solvers):
     """One Clarabel solve of ``program``'s margin problem at ``points``.
 
@@ -177,7 +201,9 @@ def solve_clarabel(program, points, equilibrate, solvers):
         Clarabel's equilibration (off: the ``"clarabel-noeq"`` fallback).
     solvers : dict
         The solver objects kept between solves, keyed by ``(len(points), equilibrate,
-        second-order form)``; a kept one only has its data updated.
+        second-order form)``; a kept one only has its data updated.  A new one gets
+        :data:`CLARABEL_OPTIONS`, then ``program.options`` (fixed when the programme is
+        built), then the programme's tolerance.
 
     Returns
     -------

@@ -64,8 +64,11 @@ class AffineConicProgram:
     tol : float
         Clarabel's feasibility and gap tolerances.
     options : dict, optional
-        Clarabel's settings beyond :data:`~sdconsensus.engine.backends.CLARABEL_OPTIONS`
-        and ``tol`` (for example :data:`~sdconsensus.engine.backends.LARGE_PROGRAMME_OPTIONS`).
+        Settings of the engine's own Clarabel solver (``"clarabel"`` and
+        ``"clarabel-noeq"``; not the ``cvxpy`` backend's or SCS) beyond
+        :data:`~sdconsensus.engine.backends.CLARABEL_OPTIONS` and ``tol``, for example
+        :data:`~sdconsensus.engine.backends.LARGE_PROGRAMME_OPTIONS`; kept read-only, a
+        name that is no Clarabel setting refused (``ValueError``).
     """
 
     def __init__(self, layout, blocks=None, n_params=0, normalisation=None, scales=None,
@@ -79,7 +82,7 @@ class AffineConicProgram:
         self.solver = solver
         self.fallback = tuple(fallback or ())
         self.tol = tol
-        self.options = dict(options or {})
+        self.options = backends.clarabel_options(options)
         nvar = self.nvar = layout.size
         basis = layout.unpack(np.vstack([np.zeros(nvar), np.eye(nvar)]))
         self.blocks = (affine if affine is not None
