@@ -220,9 +220,10 @@ def solve_clarabel(program, points, equilibrate, solvers):
         # kept with the compiled pattern it is derived from (None: no 2 × 2 block)
         c["soc"] = soc_form(c)
     soc = c.get("soc") if SECOND_ORDER_CONES else None
-    pattern, kinds = ((c["rows"], c["indptr"]), c["kinds"]) if soc is None else (
-        (soc.rows, soc.indptr), soc.kinds)
-    if soc is not None:
+    if soc is None:
+        pattern, kinds = (c["rows"], c["indptr"]), c["kinds"]
+    else:
+        pattern, kinds = (soc.rows, soc.indptr), soc.kinds
         vals, b = soc.T @ vals, soc.R @ b
     key = (len(points), equilibrate, soc is not None)
     solver = solvers.get(key)

@@ -19,6 +19,18 @@ import math
 import numpy as np
 
 
+def curvature_constants(P):
+    """``(G, H, L_H)`` of ``docs/polar.md`` from the coefficient bounds
+    ``P = (P₀, P₁, P₂, P₃)`` (``P_n ≥ sup|p^{(n)}|``): ``|∇V(y)| ≤ G|y|``, ``‖∇²V‖ ≤ H``,
+    and ``L_H`` bounds the angular derivative of the Hessian.  The box bounds and the strip
+    of :func:`~sdconsensus.families.polar_proof.polar_rate` both use them."""
+    P0, P1, P2, P3 = P
+    G = math.sqrt(4 * P0 ** 2 + P1 ** 2)
+    H = math.sqrt((2 * P0) ** 2 + 2 * P1 ** 2 + (2 * P0 + P2) ** 2)
+    dH = 2 * H + math.sqrt((2 * P1) ** 2 + 2 * P2 ** 2 + (2 * P1 + P3) ** 2)
+    return G, H, dH
+
+
 class BoxBounds:
     """Each box's bound on ``F`` as a function of the rate α ≥ 0: the largest of its four
     corner values plus the interpolation remainders
@@ -31,11 +43,9 @@ class BoxBounds:
     """
 
     def __init__(self, bx, norms, P, fp):
-        P0, P1, P2, P3 = P
+        P0, _, P2, _ = P
         d0, d1, d2, xi = norms
-        G = math.sqrt(4 * P0 ** 2 + P1 ** 2)
-        H = math.sqrt((2 * P0) ** 2 + 2 * P1 ** 2 + (2 * P0 + P2) ** 2)
-        dH = 2 * H + math.sqrt((2 * P1) ** 2 + 2 * P2 ** 2 + (2 * P1 + P3) ** 2)
+        G, H, dH = curvature_constants(P)
         small = np.where(xi < 0.9, xi, 0.9)
         self.P0, self.P2, self.G, self.HG, self.fp = P0, P2, G, H + G, fp
         self.ha, self.hb, self.Vu, self.p = bx["ha"], bx["hb"], bx["Vu"], bx["p"]

@@ -32,7 +32,12 @@ import math
 import numpy as np
 
 from sdconsensus.families.enclosures import map_enclosures
-from sdconsensus.families.polar_boxes import BoxBounds, largest_holding, split
+from sdconsensus.families.polar_boxes import (
+    BoxBounds,
+    curvature_constants,
+    largest_holding,
+    split,
+)
 
 #: unit round-off of IEEE double precision
 _U = 2.0 ** -53
@@ -271,9 +276,8 @@ def polar_rate(coef, order, A, Bd, tau_bar, h_min=0.0, tol=1e-4, max_nodes=60000
     Bd = np.asarray(Bd, float)
     Acl = A + Bd
     ev = _Evaluator(coef, order, A, Bd, nodes)
-    P0, P1, P2, P3 = ev.P
-    G = math.sqrt(4 * P0 ** 2 + P1 ** 2)
-    H = math.sqrt((2 * P0) ** 2 + 2 * P1 ** 2 + (2 * P0 + P2) ** 2)
+    P0, _, P2, _ = ev.P
+    G, H, _ = curvature_constants(ev.P)
     # rounding in evaluating p and the corner values, and the floating-point θ nodes'
     # distance from the exact grid (docs/polar.md)
     fp = 64 * _U * ev.S + 1e-12 * (1 + ev.S)
